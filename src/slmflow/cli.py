@@ -1,0 +1,178 @@
+"""The ``slmflow`` command. Exit codes: 0 ok, 2 bad input (one line names key, value, what is allowed),
+3 numerical blow-up (the last good restart point is kept), 130 interrupted (restart point kept)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import yaml
+
+from . import __version__
+from .errors import InputError, NumericalError
+
+EPILOG = """\
+exit codes: 0 success; 2 bad input (config, material, study or checkpoint file), reported in one line;
+3 numerical blow-up (the message names step and field; the last good restart point <out>.restart.nc
+stays); 130 interrupted (run the same command again to resume from <out>.restart.nc).
+
+examples:
+  slmflow validate config/studies/demo.yaml
+  slmflow cases config/studies/demo.yaml
+  slmflow scene config/studies/demo.yaml --case c1234567890 --out scene.yaml
+  slmflow melt scene.yaml --out melt.nc
+  slmflow metrics melt.nc --out metrics.json
+"""
+
+
+def _cmd_melt(a):
+    from .config import load_scene
+    from .stages.melt import run_melt
+    scene = load_scene(a.config)
+    run_melt(scene, a.out, a.start, progress=None if not a.no_progress else False)
+
+
+def _cmd_metrics(a):
+    from .metrics import write_metrics
+    m = write_metrics(a.melt, a.out)
+    print(json.dumps({k: m[k] for k in ("width_um", "depth_um", "length_um", "peak_T_K", "energy_balance_error")}))
+
+
+def _load_any(path):
+    from .config import read_yaml, validate_scene
+    from .study import load_study
+    raw = read_yaml(path)
+    if isinstance(raw, dict) and "base" in raw:
+        return load_study(path)
+    return validate_scene(raw, str(path))
+
+
+def _cmd_validate(a):
+    from .study import Study
+    obj = _load_any(a.file)
+    if isinstance(obj, Study):
+        print(f"{a.file}: study {obj.name!r}, {len(obj.cases)} valid cases")
+    else:
+        print(f"{a.file}: valid scene, grid (z, y, x) = {obj.domain.shape}")
+
+
+def _cmd_cases(a):
+    from .study import load_study
+    st = load_study(a.study)
+    for c in st.cases:
+        print(c.id, json.dumps(c.overrides, sort_keys=True))
+
+
+def _cmd_scene(a):
+    from .study import load_study
+    case = load_study(a.study).case(a.case)
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    body = yaml.safe_dump(case.scene.model_dump(mode="json"), sort_keys=False)
+    head = f"# case {case.id} of {a.study}: {json.dumps(case.overrides, sort_keys=True)}\n"
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    tmp.write_text(head + body)
+    tmp.replace(out)
+
+
+def _cmd_table(a):
+    from .aggregate import melt_pool_table, write_table
+    write_table(melt_pool_table(a.study, a.metrics), a.out)
+
+
+def _cmd_plot(a):
+    from . import plots
+    if a.kind == "sections":
+        plots.melt_sections(a.input, a.out)
+    else:
+        plots.melt_pool_vs_power(a.input, a.out)
+
+
+def _cmd_schema(a):
+    from .config import scene_json_schema
+    text = json.dumps(scene_json_schema(), indent=2, sort_keys=True) + "\n"
+    if a.out:
+        Path(a.out).write_text(text)
+    else:
+        sys.stdout.write(text)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="slmflow", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
+        description="Powder-scale simulation of laser powder-bed fusion (Yu & Zhao 2021): stages of the "
+                    "pipeline and the tools to run parameter studies. Configs are YAML; see config/README.md.")
+    p.add_argument("--version", action="version", version=f"slmflow {__version__}")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+
+    s = sub.add_parser("melt", help="run the melt stage of a scene", description=
+                       "Run the melting model of a scene (bare plate, thermal). Writes snapshots every "
+                       "numerics.checkpoint_every_us, the final state and a diagnostics time series to OUT; "
+                       "resumes from OUT's .restart.nc when one with the same config exists.")
+    s.add_argument("config", help="scene YAML (see config/README.md)")
+    s.add_argument("--out", required=True, help="output netCDF checkpoint")
+    s.add_argument("--in", dest="start", help="start from the state_T field of this checkpoint")
+    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    s.set_defaults(func=_cmd_melt)
+
+    s = sub.add_parser("metrics", help="quasi-steady melt-pool size and energy balance of a melt checkpoint")
+    s.add_argument("melt", help="melt-stage netCDF checkpoint")
+    s.add_argument("--out", required=True, help="output JSON")
+    s.set_defaults(func=_cmd_metrics)
+
+    s = sub.add_parser("validate", help="check a scene or study file and exit (0 valid, 2 invalid)")
+    s.add_argument("file")
+    s.set_defaults(func=_cmd_validate)
+
+    s = sub.add_parser("cases", help="list the case ids of a study and their parameters")
+    s.add_argument("study")
+    s.set_defaults(func=_cmd_cases)
+
+    s = sub.add_parser("scene", help="write the full scene YAML of one case of a study")
+    s.add_argument("study")
+    s.add_argument("--case", required=True)
+    s.add_argument("--out", required=True)
+    s.set_defaults(func=_cmd_scene)
+
+    s = sub.add_parser("table", help="aggregate metrics JSON files of a study into a CSV table")
+    s.add_argument("study")
+    s.add_argument("metrics", nargs="+")
+    s.add_argument("--out", required=True)
+    s.set_defaults(func=_cmd_table)
+
+    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, or 'study' from a table")
+    s.add_argument("kind", choices=["sections", "study"])
+    s.add_argument("input")
+    s.add_argument("--out", required=True)
+    s.set_defaults(func=_cmd_plot)
+
+    s = sub.add_parser("schema", help="print the JSON schema of a scene")
+    s.add_argument("--out")
+    s.set_defaults(func=_cmd_schema)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
+                        format="%(asctime)s %(name)s: %(message)s", datefmt="%H:%M:%S")
+    try:
+        args.func(args)
+    except InputError as exc:
+        print(f"slmflow: error: {exc}", file=sys.stderr)
+        return 2
+    except NumericalError as exc:
+        print(f"slmflow: numerical failure: {exc}; the last good restart point is kept", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("slmflow: interrupted; run the same command again to resume from the restart point", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,221 @@
+"""Typed, documented configuration of one scene (pydantic v2).
+
+User YAML uses unit-suffixed keys (``power_W``, ``cell_um``); :meth:`Scene.si` and the helpers below give
+SI values to the physics. A scene is validated once, here: everything downstream may assume it is sane.
+Invalid input raises :class:`~slmflow.errors.InputError` with one line naming the key, the value and what
+is allowed (:func:`load_scene`, :func:`validate_scene`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import InputError
+
+UM = 1e-6
+US = 1e-6
+
+#: The finest resolution the laser model accepts: the cell must resolve the beam radius R0 by this many cells.
+MIN_CELLS_PER_RADIUS = 4
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Domain(_Section):
+    """The computational box: metal substrate at the bottom, gas above it."""
+
+    size_um: tuple[float, float, float] = Field(..., description="box size Lx, Ly, Lz [µm]; x is the scan direction")
+    cell_um: float = Field(..., gt=0, description="uniform cell size Δx [µm]; must divide each side and be ≤ R0/4")
+    substrate_um: float = Field(..., gt=0, description="thickness of the metal plate at the bottom [µm]")
+    powder_layer_um: float = Field(0.0, ge=0, description="powder layer thickness above the plate [µm] (needs physics.powder)")
+
+    @model_validator(mode="after")
+    def _sizes(self) -> "Domain":
+        for axis, L in zip("xyz", self.size_um):
+            if L <= 0:
+                raise ValueError(f"size_um[{axis}] = {L}: must be > 0")
+            n = L / self.cell_um
+            if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
+                raise ValueError(f"size_um[{axis}] = {L} is not a whole number of cells of {self.cell_um} µm")
+        if self.substrate_um + self.powder_layer_um >= self.size_um[2]:
+            raise ValueError(f"substrate_um + powder_layer_um = {self.substrate_um + self.powder_layer_um}: "
+                             f"must be < Lz = {self.size_um[2]} (leave gas above the bed)")
+        nsub = self.substrate_um / self.cell_um
+        if abs(nsub - round(nsub)) > 1e-6 * max(1.0, nsub):
+            raise ValueError(f"substrate_um = {self.substrate_um} is not a whole number of cells of {self.cell_um} µm")
+        return self
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Cells (nz, ny, nx): arrays are stored z, y, x (x fastest), as in the checkpoints."""
+        nx, ny, nz = (int(round(L / self.cell_um)) for L in self.size_um)
+        return nz, ny, nx
+
+
+class Laser(_Section):
+    """The beam (paper Eq. 12–13)."""
+
+    power_W: float = Field(..., gt=0, description="laser power P [W]")
+    radius_um: float = Field(..., gt=0, description="beam radius R0 = D_L/2 at the focus [µm] (1/e² radius of the Gaussian)")
+    distribution: Literal["gaussian", "uniform"] = Field("gaussian", description="energy distribution: gaussian (Eq. 12) or uniform (top hat of radius R0, same total power)")
+    speed_m_per_s: float = Field(..., gt=0, description="scan speed v_L [m/s]")
+    absorptivity: float = Field(1.0, gt=0, le=1, description="fraction of P entering the material [-]; 1.0 reproduces the paper's model")
+    wavelength_nm: float = Field(1070.0, gt=0, description="laser wavelength λ [nm] (Eq. 12 divergence term)")
+    focus_z_um: float | None = Field(None, description="height z_f of the focus above the domain bottom [µm]; null = top of the bed")
+    absorption_model: Literal["beer_lambert", "surface"] = Field(
+        "beer_lambert", description="beer_lambert: the paper's Eq. 12–13 down each metal column; surface: all of a "
+        "column's power in its top metal cell (a surface flux, as in the Eagar–Tsai solution)")
+
+
+class Scan(_Section):
+    """Scan path: parallel tracks along +x."""
+
+    tracks: int = Field(1, ge=1, description="number of tracks")
+    hatch_um: float = Field(0.0, ge=0, description="hatch distance between track centre lines [µm]")
+    pattern: Literal["unidirectional", "bidirectional"] = Field("unidirectional", description="unidirectional: every track along +x; bidirectional: alternate ±x")
+    start_um: tuple[float, float] = Field(..., description="(x, y) of the first track's start [µm]")
+    length_um: float = Field(..., gt=0, description="length of each track [µm]")
+
+
+class Physics(_Section):
+    """Which terms of the model are built (off means absent: a term switched off is never run)."""
+
+    flow: bool = Field(False, description="melt-pool flow (VOF Navier–Stokes, Eq. 6, 8, 10) — not yet implemented")
+    surface_tension: bool = Field(False, description="surface tension (Eq. 8) — needs flow, not yet implemented")
+    marangoni: bool = Field(False, description="Marangoni stress (Eq. 8) — needs flow, not yet implemented")
+    recoil: bool = Field(False, description="recoil pressure (Eq. 8) — needs flow, not yet implemented")
+    darcy: bool = Field(False, description="Darcy mushy-zone damping (Eq. 8) — needs flow, not yet implemented")
+    evaporation: bool = Field(True, description="evaporative heat loss at the metal surface (Eq. 11, last term)")
+    radiation: bool = Field(True, description="radiative heat loss at the metal surface (Eq. 11)")
+    convection: bool = Field(True, description="convective heat loss at the metal surface (Eq. 11)")
+    powder: bool = Field(False, description="powder particles from a pack/layer checkpoint — not yet implemented")
+
+    NOT_IMPLEMENTED: ClassVar[tuple[str, ...]] = ("flow", "surface_tension", "marangoni", "recoil", "darcy", "powder")
+
+    @model_validator(mode="after")
+    def _implemented(self) -> "Physics":
+        for key in self.NOT_IMPLEMENTED:
+            if getattr(self, key):
+                raise ValueError(f"{key} = true is not implemented in this version of slmflow; allowed: false "
+                                 f"(implemented terms: evaporation, radiation, convection)")
+        return self
+
+
+class Environment(_Section):
+    """Ambient conditions (paper Table 3)."""
+
+    initial_K: float = Field(300.0, gt=0, description="initial temperature T0 of metal and gas [K]")
+    ambient_K: float = Field(300.0, gt=0, description="reference temperature T_ref of convection and radiation losses [K]")
+    pressure_Pa: float = Field(101000.0, gt=0, description="ambient pressure p0 [Pa] (recoil and evaporation, Eq. 8, 11)")
+
+
+class Numerics(_Section):
+    """Run control."""
+
+    t_end_us: float = Field(..., gt=0, description="simulated end time [µs]")
+    cfl: float = Field(0.9, gt=0, le=1, description="safety factor on every term's stable time step (1 = at the limit) [-]")
+    checkpoint_every_us: float = Field(..., gt=0, description="interval between stored snapshots and restart points [µs]")
+    diagnostics_every_us: float | None = Field(None, gt=0, description="interval of the diagnostics time series [µs]; null = checkpoint_every_us/10")
+    threads: int = Field(0, ge=0, description="Numba threads; 0 = all cores")
+
+
+class Scene(_Section):
+    """One simulation: material + domain + laser + scan + physics + numerics."""
+
+    material: str = Field("Ti6Al4V", description="material name in config/materials/ or a path to a material .yaml")
+    domain: Domain
+    laser: Laser
+    scan: Scan
+    physics: Physics = Physics()
+    environment: Environment = Environment()
+    numerics: Numerics
+
+    @model_validator(mode="after")
+    def _geometry(self) -> "Scene":
+        d, las, sc = self.domain, self.laser, self.scan
+        if d.cell_um > las.radius_um / MIN_CELLS_PER_RADIUS * (1 + 1e-9):
+            raise ValueError(f"domain.cell_um = {d.cell_um}: must be ≤ laser.radius_um/{MIN_CELLS_PER_RADIUS} = "
+                             f"{las.radius_um / MIN_CELLS_PER_RADIUS:g} µm")
+        Lx, Ly, _ = d.size_um
+        x0, y0 = sc.start_um
+        ys = [y0 + i * sc.hatch_um for i in range(sc.tracks)]
+        if not (0 <= x0 <= Lx and 0 <= x0 + sc.length_um <= Lx):
+            raise ValueError(f"scan.start_um/length_um: track x from {x0} to {x0 + sc.length_um} µm leaves the domain [0, {Lx}] µm")
+        if not (0 <= min(ys) and max(ys) <= Ly):
+            raise ValueError(f"scan.start_um/hatch_um: track centre lines y = {min(ys)}..{max(ys)} µm leave the domain [0, {Ly}] µm")
+        if sc.tracks > 1 and sc.hatch_um <= 0:
+            raise ValueError(f"scan.hatch_um = {sc.hatch_um}: must be > 0 when scan.tracks > 1")
+        if d.powder_layer_um > 0 and not self.physics.powder:
+            raise ValueError(f"domain.powder_layer_um = {d.powder_layer_um}: needs physics.powder = true; allowed: 0")
+        return self
+
+    # --- derived, SI ------------------------------------------------------------------------------
+    @property
+    def cell_m(self) -> float:
+        return self.domain.cell_um * UM
+
+    @property
+    def t_end_s(self) -> float:
+        return self.numerics.t_end_us * US
+
+    def config_json(self) -> str:
+        """Canonical JSON of the full config (every default filled in): stored in each checkpoint."""
+        return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+    def config_hash(self) -> str:
+        return hashlib.sha1(self.config_json().encode()).hexdigest()[:16]
+
+
+def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
+    """One line: ``key = value: what is allowed`` from the first pydantic error."""
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err["loc"] if p != "__root__")
+    msg = err["msg"].removeprefix("Value error, ")
+    val = err.get("input")
+    if err["type"] == "extra_forbidden":
+        return f"{prefix}{loc}: unknown key (check spelling and units suffix; see config/README.md)"
+    if err["type"] == "missing":
+        return f"{prefix}{loc}: required key is missing"
+    if isinstance(val, dict) or loc == "":
+        return f"{prefix}{loc + ': ' if loc else ''}{msg}"
+    return f"{prefix}{loc} = {val!r}: {msg}"
+
+
+def validate_scene(data: dict[str, Any], source: str = "config") -> Scene:
+    """Validate a scene mapping; InputError with one line when bad."""
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: expected a mapping of sections (domain, laser, scan, …), got {type(data).__name__}")
+    try:
+        return Scene.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, f"{source}: ")) from None
+
+
+def read_yaml(path: str | Path) -> Any:
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: no such file")
+    try:
+        return yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise InputError(f"{p}: not valid YAML{where}") from None
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene YAML file."""
+    return validate_scene(read_yaml(path), str(path))
+
+
+def scene_json_schema() -> dict:
+    """JSON schema of a scene, exported to workflow/schemas/scene.schema.json (kept in sync by a test)."""
+    return Scene.model_json_schema()

@@ -1,0 +1,227 @@
+"""Laser heat source (paper Eq. 12–13) and scan paths.
+
+Per step the beam's power is split over the grid columns it covers (exact cell integrals of the Gaussian
+of Eq. 12; for the uniform beam, a disc of radius R sampled on a sub-cell lattice and normalised so the
+disc's total is exact), then each column's power is absorbed down the column by Beer–Lambert:
+
+    f_k = exp(−τ_k) − exp(−τ_{k+1}),   τ_{k+1} = τ_k + γ(T_k)·α'_k·Δz,   α' = α1 + 1 − ε_p   (Eq. 12, f1)
+
+For a column whose metal starts at depth 0 this is the paper's f1 = α'(e^{−γz1} − e^{−γz2}); writing it
+with the optical depth τ makes partially filled cells and gas gaps (α' = 0 absorbs nothing and does not
+count towards depth) consistent with the energy it deposits. γ(T) blends γ1 (powder) and γ2 (molten
+surface, four cells absorb 99 %) by Eq. 13. What would pass through the domain bottom is redistributed
+down the column in proportion to f_k (the plate below is opaque), so the grid absorbs exactly
+absorptivity × P whenever the beam lies inside it (energy audit, tested).
+
+The beam radius at height z follows Eq. 12's divergence term R(z)² = R0² + (λ(z − z_f)/(πR0))²,
+evaluated at the top of the bed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .config import UM, Scene
+from .grid import Grid
+from .materials import Material, gamma2
+
+#: The Gaussian is evaluated on a square window CUT radii either side of the beam centre; the power
+#: outside it is ≈ 2·erfc(√2·CUT) ≈ 4e-9 of P for CUT = 3.
+GAUSS_CUT_RADII = 3.0
+#: Sub-cell samples per cell edge for the uniform (top-hat) disc.
+TOPHAT_SUBSAMPLES = 16
+
+
+@dataclass(frozen=True)
+class ScanPath:
+    """Tracks along ±x at y = y0 + i·hatch, one after another at speed v (instant jump between tracks)."""
+
+    x0: float
+    y0: float
+    length: float
+    hatch: float
+    tracks: int
+    speed: float
+    bidirectional: bool
+
+    @classmethod
+    def from_scene(cls, scene: Scene) -> "ScanPath":
+        s = scene.scan
+        return cls(s.start_um[0] * UM, s.start_um[1] * UM, s.length_um * UM, s.hatch_um * UM, s.tracks,
+                   scene.laser.speed_m_per_s, s.pattern == "bidirectional")
+
+    @property
+    def track_time(self) -> float:
+        return self.length / self.speed
+
+    @property
+    def duration(self) -> float:
+        return self.tracks * self.track_time
+
+    def position(self, t: float) -> tuple[float, float, bool]:
+        """(X1, Y1, on) of the beam centre at time t [s]."""
+        if t < 0 or t >= self.duration:
+            return math.nan, math.nan, False
+        i = min(int(t / self.track_time), self.tracks - 1)
+        s = (t - i * self.track_time) * self.speed
+        x = self.x0 + (self.length - s if (self.bidirectional and i % 2 == 1) else s)
+        return x, self.y0 + i * self.hatch, True
+
+
+@njit(cache=True)
+def _gauss_columns(xf, yf, X, Y, R, power, i0, i1, j0, j1, out):
+    """Exact cell integrals of 2P/(πR²)·exp(−2r²/R²) over columns [j0:j1, i0:i1] (Eq. 12)."""
+    s = math.sqrt(2.0) / R
+    total = 0.0
+    for j in range(j0, j1):
+        wy = 0.5 * (math.erf((yf[j + 1] - Y) * s) - math.erf((yf[j] - Y) * s))
+        for i in range(i0, i1):
+            wx = 0.5 * (math.erf((xf[i + 1] - X) * s) - math.erf((xf[i] - X) * s))
+            out[j, i] = power * wx * wy
+            total += out[j, i]
+    return total
+
+
+@njit(cache=True)
+def _tophat_columns(xf, yf, dx, X, Y, R, power, nsub, i0, i1, j0, j1, out):
+    """Uniform disc of radius R: sub-cell counts, normalised by the disc's count on the same lattice
+    (also the part outside the domain), so the columns sum to `power` whenever the disc is inside."""
+    h = dx / nsub
+    R2 = R * R
+    # the disc's full count on the lattice of the domain's sub-cells, extended beyond the domain
+    ia = int(math.floor((X - R - xf[0]) / dx)) - 1
+    ib = int(math.ceil((X + R - xf[0]) / dx)) + 1
+    ja = int(math.floor((Y - R - yf[0]) / dx)) - 1
+    jb = int(math.ceil((Y + R - yf[0]) / dx)) + 1
+    total = 0
+    for J in range(ja, jb):
+        for I in range(ia, ib):
+            c = 0
+            for b in range(nsub):
+                yy = yf[0] + J * dx + (b + 0.5) * h - Y
+                for a in range(nsub):
+                    xx = xf[0] + I * dx + (a + 0.5) * h - X
+                    if xx * xx + yy * yy <= R2:
+                        c += 1
+            total += c
+            if i0 <= I < i1 and j0 <= J < j1:
+                out[J, I] = c
+    absorbed = 0.0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            out[j, i] = power * out[j, i] / total
+            absorbed += out[j, i]
+    return absorbed
+
+
+@njit(cache=True)
+def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tlv):
+    """Absorb each column's power down the column (Eq. 12–13) straight into the enthalpy h.
+
+    Returns the power deposited [W] (the columns' total, unless a column holds no metal at all)."""
+    nz = a.shape[0]
+    cw = 4.0 / (Tlv - Tl)
+    mid = 0.5 * (Tlv + Tl)
+    deposited = 0.0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            P = colP[j, i]
+            if P == 0.0:
+                continue
+            tau = 0.0
+            for k in range(nz - 1, -1, -1):
+                if a[k, j, i] != 0.0:
+                    g = g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(cw * (T[k, j, i] - mid)))
+                    tau += g * a[k, j, i] * dz
+            if tau == 0.0:
+                continue
+            norm = P / (1.0 - math.exp(-tau))
+            tau = 0.0
+            e_top = 1.0
+            for k in range(nz - 1, -1, -1):
+                ak = a[k, j, i]
+                if ak == 0.0:
+                    continue
+                g = g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(cw * (T[k, j, i] - mid)))
+                tau += g * ak * dz
+                e_bot = math.exp(-tau)
+                q = norm * (e_top - e_bot)
+                h[k, j, i] += dt * q * inv_vol
+                deposited += q
+                e_top = e_bot
+    return deposited
+
+
+@njit(cache=True)
+def _surface(colP, i0, i1, j0, j1, a, h, dt, inv_vol):
+    """All of a column's power into its top cell with α' ≥ ½ (a surface flux in finite volumes)."""
+    nz = a.shape[0]
+    deposited = 0.0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            P = colP[j, i]
+            if P == 0.0:
+                continue
+            for k in range(nz - 1, -1, -1):
+                if a[k, j, i] >= 0.5:
+                    h[k, j, i] += dt * P * inv_vol
+                    deposited += P
+                    break
+    return deposited
+
+
+class LaserSource:
+    """The laser term S1 of Eq. 11 for one scene: built only when the scene has a laser (always, so far)."""
+
+    def __init__(self, scene: Scene, grid: Grid, material: Material, bed_top_m: float):
+        las = scene.laser
+        self.grid = grid
+        self.path = ScanPath.from_scene(scene)
+        self.power = las.power_W * las.absorptivity
+        R0 = las.radius_um * UM
+        zf = bed_top_m if las.focus_z_um is None else las.focus_z_um * UM
+        self.radius = math.sqrt(R0 ** 2 + (las.wavelength_nm * 1e-9 * (bed_top_m - zf) / (math.pi * R0)) ** 2)
+        self.gaussian = las.distribution == "gaussian"
+        self.surface = las.absorption_model == "surface"
+        s = material.spec
+        self.g1, self.g2 = s.attenuation_initial_per_m, gamma2(grid.dx)
+        self.Tl, self.Tlv = s.liquidus_K, s.boiling_K
+        self.xf, self.yf = grid.faces("x"), grid.faces("y")
+        self.col = np.zeros((grid.ny, grid.nx))
+
+    def _window(self, X: float, Y: float) -> tuple[int, int, int, int]:
+        g = self.grid
+        reach = self.radius * (GAUSS_CUT_RADII if self.gaussian else 1.0) + g.dx
+        i0 = max(0, int(math.floor((X - reach) / g.dx)))
+        i1 = min(g.nx, int(math.ceil((X + reach) / g.dx)))
+        j0 = max(0, int(math.floor((Y - reach) / g.dx)))
+        j1 = min(g.ny, int(math.ceil((Y + reach) / g.dx)))
+        return i0, max(i0, i1), j0, max(j0, j1)
+
+    def column_power(self, t: float) -> tuple[np.ndarray, tuple[int, int, int, int], float]:
+        """Power per column [W] at time t, the window it covers and its sum (≤ absorptivity·P)."""
+        X, Y, on = self.path.position(t)
+        self.col[:] = 0.0
+        if not on:
+            return self.col, (0, 0, 0, 0), 0.0
+        w = self._window(X, Y)
+        if self.gaussian:
+            tot = _gauss_columns(self.xf, self.yf, X, Y, self.radius, self.power, *w, self.col)
+        else:
+            tot = _tophat_columns(self.xf, self.yf, self.grid.dx, X, Y, self.radius, self.power,
+                                  TOPHAT_SUBSAMPLES, *w, self.col)
+        return self.col, w, tot
+
+    def deposit(self, t: float, dt: float, alpha: np.ndarray, T: np.ndarray, h: np.ndarray) -> float:
+        """Add S1·dt to the enthalpy h [J/m³]; returns the power absorbed by the grid [W]."""
+        col, w, tot = self.column_power(t)
+        if tot == 0.0:
+            return 0.0
+        inv_vol = 1.0 / self.grid.cell_volume
+        if self.surface:
+            return _surface(col, *w, alpha, h, dt, inv_vol)
+        return _beer_lambert(col, *w, alpha, T, h, dt, inv_vol, self.grid.dx, self.g1, self.g2, self.Tl, self.Tlv)

@@ -1,0 +1,117 @@
+"""The melting-stage model: state, active terms and the step, in the order of the paper's solution
+procedure (§2.3), for what this version builds (bare plate, no flow, no powder).
+
+The model knows nothing of files; stages/melt.py drives it and writes checkpoints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import UM, Scene
+from .errors import NumericalError
+from .grid import Grid, metal_fraction_plate
+from .laser import LaserSource
+from .materials import Material, PropertyTables, build_tables, load_material
+from .surface_losses import SurfaceLosses
+from .thermal import Conduction
+
+
+@dataclass
+class Tally:
+    """Energy book [J] since the start of the run."""
+
+    absorbed: float = 0.0
+    lost: dict[str, float] = field(default_factory=dict)
+    boundary: float = 0.0
+
+    @property
+    def lost_total(self) -> float:
+        return sum(self.lost.values())
+
+
+class MeltModel:
+    """Thermal model of one scene on a grid.
+
+    ``step(dt)`` advances in this order (paper §2.3; steps marked — are not built in this version):
+
+    1. — DEM step and particle melting (Eq. 1, 5; physics.powder)
+    2. laser source S1 at tⁿ from Tⁿ (Eq. 12–13) into the enthalpy
+    3. surface losses at Tⁿ: convection, radiation, evaporation (Eq. 11), each only when switched on
+    4. conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11)
+    5. Dirichlet cells (verification cases only) reset; the heat they took is booked as boundary heat
+    6. — VOF advection and Navier–Stokes (Eq. 6, 8, 10; physics.flow)
+
+    The stable time step is the minimum over the active terms' own limits, times numerics.cfl.
+    """
+
+    def __init__(self, scene: Scene, *, material: Material | None = None, tables: PropertyTables | None = None,
+                 grid: Grid | None = None, T: np.ndarray | None = None, alpha: np.ndarray | None = None,
+                 h: np.ndarray | None = None, fixed: np.ndarray | None = None, rate: float | None = None):
+        self.scene = scene
+        self.material = material or load_material(scene.material)
+        self.tables = tables or build_tables(self.material, dT=_table_step(self.material))
+        nz, ny, nx = scene.domain.shape
+        self.grid = grid or Grid(nz, ny, nx, scene.cell_m)
+        self.bed_top = scene.domain.substrate_um * UM
+        self.alpha = metal_fraction_plate(self.grid, self.bed_top) if alpha is None else alpha
+        self.eps_p = np.ones_like(self.alpha)  # paper's ε_p: particle void fraction, 1 = no particle
+        self.T = np.full(self.grid.shape, scene.environment.initial_K) if T is None else T.copy()
+        self.conduction = Conduction(self.tables, self.grid.dx, self.alpha)
+        self.h = self.conduction.enthalpy(self.T) if h is None else h.copy()
+        self.conduction.prepare(self.T, rate)
+        self.laser = LaserSource(scene, self.grid, self.material, self.bed_top)
+        self.losses = SurfaceLosses(scene, self.material, self.tables, self.alpha, self.grid.dx)
+        self.fixed = None if fixed is None else np.flatnonzero(fixed.ravel())
+        self.tally = Tally(lost={n: 0.0 for n in self.losses.names})
+        self.time = 0.0
+        self.steps = 0
+        self.last_power = 0.0
+
+    # ------------------------------------------------------------------------------------------
+    @property
+    def active_terms(self) -> list[str]:
+        return ["laser", *self.losses.names, "conduction"]
+
+    def stable_dt(self) -> float:
+        """min over the active terms' limits × cfl [s] (conduction is the only one with a limit so far)."""
+        return self.scene.numerics.cfl * self.conduction.max_dt()
+
+    def stored_energy(self) -> float:
+        """Σ h·V [J] (enthalpy relative to the property tables' T_min)."""
+        return float(self.h.sum()) * self.grid.cell_volume
+
+    def step(self, dt: float) -> None:
+        """Advance by dt (see the class docstring for the order)."""
+        h, T = self.h, self.T
+        if self.fixed is not None:
+            h_fixed = h.ravel()[self.fixed].copy()
+        P = self.laser.deposit(self.time, dt, self.alpha, T, h)
+        self.last_power = P
+        self.tally.absorbed += P * dt
+        for name, Pl in self.losses.apply(T, h, dt).items():
+            self.tally.lost[name] += Pl * dt
+        T_new, bad = self.conduction.step(h, T, dt)
+        if self.fixed is not None:
+            hf = h.ravel()
+            self.tally.boundary += float(np.sum(hf[self.fixed] - h_fixed)) * self.grid.cell_volume
+            hf[self.fixed] = h_fixed
+            T_new.ravel()[self.fixed] = T.ravel()[self.fixed]
+            self.conduction.prepare(T_new, self.conduction.rate)
+        if bad:
+            raise NumericalError(
+                f"step {self.steps + 1} (t = {(self.time + dt) * 1e6:.4f} µs): temperature field T left the "
+                f"material table [{self.tables.T0:g}, {self.tables.T_max:g}] K or became non-finite in {bad} cells "
+                f"(dt = {dt:.3e} s, stable limit {self.stable_dt():.3e} s)")
+        self.T = T_new
+        self.time += dt
+        self.steps += 1
+
+
+def _table_step(mat: Material) -> float:
+    """Temperature spacing of the property tables: 0.5 K, or finer so the mushy range spans ≥ 40 samples."""
+    s = mat.spec
+    return min(0.5, (s.liquidus_K - s.solidus_K) / 40.0)

@@ -1,0 +1,76 @@
+"""Figures: per case, a top view of T with the liquidus contour, the longitudinal section A–A and the
+cross-section B–B (as the paper's Fig. 2); per study, melt-pool size against power per distribution."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from .io.checkpoint import read_checkpoint  # noqa: E402
+
+
+def _save(fig, out: str | Path) -> None:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(".tmp." + out.name)
+    fig.savefig(tmp, dpi=120, bbox_inches="tight", format=out.suffix.lstrip("."))
+    plt.close(fig)
+    tmp.replace(out)
+
+
+def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
+    """Top view, A–A (x–z through the beam's y) and B–B (y–z through the pool's widest x) of the snapshot
+    with the largest pool, with the liquidus contour in white."""
+    ds = read_checkpoint(melt_nc, "melt")
+    Tl = float(ds.attrs["liquidus_K"])
+    top = float(ds.attrs["bed_top_m"])
+    snaps = ds["T"].values
+    alpha = ds["alpha1"].values
+    molten = [((s >= Tl) & (alpha >= 0.5)).sum() for s in snaps]
+    it = int(np.argmax(molten))
+    T = np.where(alpha >= 0.5, snaps[it], np.nan)
+    x, y, z = (ds[a].values * 1e6 for a in "xyz")
+    kz = int(np.searchsorted(ds["z"].values, top)) - 1
+    melt = (snaps[it] >= Tl) & (alpha >= 0.5)
+    jy = int(np.argmax(melt.sum(axis=(0, 2)))) if melt.any() else len(y) // 2
+    ix = int(np.argmax(melt.sum(axis=(0, 1)))) if melt.any() else len(x) // 2
+    vmax = np.nanmax(T)
+    fig, axs = plt.subplots(3, 1, figsize=(7, 9), constrained_layout=True)
+    panels = [(x, y, T[kz], "x [µm]", "y [µm]", f"top view (z = {z[kz]:.0f} µm)"),
+              (x, z, T[:, jy, :], "x [µm]", "z [µm]", f"A–A, y = {y[jy]:.0f} µm"),
+              (y, z, T[:, :, ix], "y [µm]", "z [µm]", f"B–B, x = {x[ix]:.0f} µm")]
+    for ax, (h, v, F, xl, yl, title) in zip(axs, panels):
+        im = ax.pcolormesh(h, v, F, shading="nearest", cmap="inferno", vmin=float(ds.attrs.get("T0", np.nanmin(T))), vmax=vmax)
+        if np.nanmax(F) >= Tl:
+            ax.contour(h, v, np.nan_to_num(F, nan=0.0), levels=[Tl], colors="w", linewidths=1.2)
+        ax.set_aspect("equal")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(f"{title}, t = {ds['time'].values[it] * 1e6:.0f} µs")
+    fig.colorbar(im, ax=axs, label="T [K] (liquidus contour white)", shrink=0.6)
+    _save(fig, out)
+
+
+def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
+    """Width, depth and length against power, one line per distribution (and flow setting)."""
+    df = pd.read_csv(table_csv)
+    fig, axs = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
+    groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
+    for key, g in df.groupby(groups):
+        g = g.sort_values("power_W")
+        label = " ".join(str(k) for k in (key if isinstance(key, tuple) else (key,)))
+        for ax, col in zip(axs, ("width_um", "depth_um", "length_um")):
+            ax.plot(g["power_W"], g[col], "o-", label=label)
+    for ax, col in zip(axs, ("width [µm]", "depth [µm]", "length [µm]")):
+        ax.set_xlabel("laser power [W]")
+        ax.set_ylabel(col)
+        ax.grid(alpha=0.3)
+    axs[0].legend()
+    _save(fig, out)

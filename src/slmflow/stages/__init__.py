@@ -1,0 +1,1 @@
+"""Pipeline stages: the only code that reads and writes checkpoints."""

@@ -1,0 +1,101 @@
+"""Parameter studies: a base scene plus sweep axes → cases with stable ids.
+
+A study file (``config/studies/<name>.yaml``)::
+
+    name: demo
+    description: ...
+    base: {material: ..., domain: {...}, laser: {...}, scan: {...}, numerics: {...}}
+    sweep:                       # dotted keys into the scene; the cases are the Cartesian product
+      laser.power_W: [150, 200, 300]
+      laser.distribution: [gaussian, uniform]
+
+A case id is ``c`` + the first 10 hex digits of the SHA-1 of the case's overrides as canonical JSON, so it
+depends only on the parameter values (never on float formatting or axis order) and stays the same when
+other axes grow.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .config import Scene, format_validation_error, read_yaml, validate_scene
+from .errors import InputError
+
+
+class StudySpec(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(..., pattern=r"^[A-Za-z0-9_\-]+$", description="study name; results go to results/<name>/")
+    description: str = Field("", description="one paragraph for the report")
+    base: dict[str, Any] = Field(..., description="the base scene (see config/README.md)")
+    sweep: dict[str, list[Any]] = Field(default_factory=dict, description="dotted scene key → list of values")
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    overrides: dict[str, Any]
+    scene: Scene
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    description: str
+    axes: dict[str, list[Any]]
+    cases: list[Case]
+
+    def case(self, case_id: str) -> Case:
+        for c in self.cases:
+            if c.id == case_id:
+                return c
+        raise InputError(f"case = {case_id!r}: not in study {self.name!r}; allowed: {', '.join(c.id for c in self.cases)}")
+
+
+def case_id(overrides: dict[str, Any]) -> str:
+    canon = json.dumps(overrides, sort_keys=True, separators=(",", ":"), default=float)
+    return "c" + hashlib.sha1(canon.encode()).hexdigest()[:10]
+
+
+def _set_dotted(tree: dict, key: str, value: Any, source: str) -> None:
+    parts = key.split(".")
+    node = tree
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise InputError(f"{source}: sweep key {key!r}: {p!r} is not a section")
+    node[parts[-1]] = value
+
+
+def load_study(path: str | Path) -> Study:
+    """Read a study file and expand its sweep; every case is validated (InputError names the case)."""
+    raw = read_yaml(path)
+    try:
+        spec = StudySpec.model_validate(raw)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, f"{path}: ")) from None
+    keys = list(spec.sweep)
+    for k, vals in spec.sweep.items():
+        if not vals:
+            raise InputError(f"{path}: sweep.{k} = []: each axis needs at least one value")
+    cases = []
+    for combo in itertools.product(*(spec.sweep[k] for k in keys)):
+        overrides = dict(zip(keys, combo))
+        tree = copy.deepcopy(spec.base)
+        for k, v in overrides.items():
+            _set_dotted(tree, k, v, str(path))
+        label = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "base"
+        scene = validate_scene(tree, f"{path} [{label}]")
+        cases.append(Case(case_id(overrides), overrides, scene))
+    ids = [c.id for c in cases]
+    if len(set(ids)) != len(ids):
+        raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis)")
+    return Study(spec.name, spec.description, dict(spec.sweep), cases)

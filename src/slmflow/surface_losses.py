@@ -1,0 +1,106 @@
+"""Heat losses at the metal–gas interface (paper Eq. 11, last three terms), each its own kernel:
+
+    convection   h_c (T − T_ref)
+    radiation    ε σ_sb (T⁴ − T_ref⁴)                       (the paper has ε = 1)
+    evaporation  0.82 L_v M p0 / √(2π M R T) · exp(L_v M (T − T_LV)/(R T T_LV))
+
+each times the interface density |∇α'| [1/m] and the weight 2Cρ_T/(C1ρ1 + C2ρ2) that puts the loss on
+the metal side (Eq. 11). |∇α'| is by central differences; for a flat plate the weighted density sums to
+exactly 1/Δx over the column (loss per unit area). The kernels loop over the interface cells only and
+take the loss straight out of the enthalpy; each returns the power it removed [W]. Terms switched off in
+``physics`` are not built.
+
+The exponent is written with R·T·T_LV as in Eq. 8 (Eq. 11 as printed drops the T; VALIDATION.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .config import Scene
+from .materials import R_GAS, SIGMA_SB, Material, PropertyTables
+from .thermal import _lerp
+
+
+def interface_density(alpha: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """(flat indices, |∇α'|) of the cells where the central-difference gradient of α' is non-zero."""
+    g = np.gradient(alpha, dx, edge_order=1)
+    mag = np.sqrt(sum(gi ** 2 for gi in g))
+    idx = np.flatnonzero(mag.ravel() > 0)
+    return idx, mag.ravel()[idx].copy()
+
+
+@njit(cache=True)
+def _weight(ak, Ti, c1, c2, T0, inv_dT):
+    c1i = _lerp(c1, Ti, T0, inv_dT)
+    return 2.0 * (ak * c1i + (1.0 - ak) * c2) / (c1i + c2)
+
+
+@njit(cache=True)
+def convection_loss(idx, grad, a, T, h, dt, hc, Tref, c1, c2, T0, inv_dT, vol):
+    hf, af, Tf = h.ravel(), a.ravel(), T.ravel()
+    P = 0.0
+    for n in range(idx.size):
+        c = idx[n]
+        q = grad[n] * _weight(af[c], Tf[c], c1, c2, T0, inv_dT) * hc * (Tf[c] - Tref)
+        hf[c] -= dt * q
+        P += q * vol
+    return P
+
+
+@njit(cache=True)
+def radiation_loss(idx, grad, a, T, h, dt, eps_sb, Tref, c1, c2, T0, inv_dT, vol):
+    hf, af, Tf = h.ravel(), a.ravel(), T.ravel()
+    P = 0.0
+    Tr4 = Tref ** 4
+    for n in range(idx.size):
+        c = idx[n]
+        q = grad[n] * _weight(af[c], Tf[c], c1, c2, T0, inv_dT) * eps_sb * (Tf[c] ** 4 - Tr4)
+        hf[c] -= dt * q
+        P += q * vol
+    return P
+
+
+@njit(cache=True)
+def evaporation_loss(idx, grad, a, T, h, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_dT, vol):
+    hf, af, Tf = h.ravel(), a.ravel(), T.ravel()
+    P = 0.0
+    for n in range(idx.size):
+        c = idx[n]
+        Ti = Tf[c]
+        flux = 0.82 * LvM * p0 / math.sqrt(2.0 * math.pi * M * R_GAS * Ti) * math.exp(LvM * (Ti - Tlv) / (R_GAS * Ti * Tlv))
+        q = grad[n] * _weight(af[c], Ti, c1, c2, T0, inv_dT) * flux
+        hf[c] -= dt * q
+        P += q * vol
+    return P
+
+
+class SurfaceLosses:
+    """The active loss terms of a scene, over the interface of a fixed α'."""
+
+    def __init__(self, scene: Scene, material: Material, tables: PropertyTables, alpha: np.ndarray, dx: float):
+        self.idx, self.grad = interface_density(alpha, dx)
+        self.alpha = alpha
+        self.vol = dx ** 3
+        s, env, ph, tb = material.spec, scene.environment, scene.physics, tables
+        common = (tb.c1, tb.rho_c2, tb.T0, 1.0 / tb.dT, self.vol)
+        self.terms: list[tuple[str, object, tuple]] = []
+        if ph.convection:
+            self.terms.append(("convection", convection_loss, (s.convection_W_per_m2_K, env.ambient_K) + common))
+        if ph.radiation:
+            self.terms.append(("radiation", radiation_loss, (s.emissivity * SIGMA_SB, env.ambient_K) + common))
+        if ph.evaporation:
+            LvM = s.latent_vaporization_J_per_kg * s.molar_mass_kg_per_mol
+            self.terms.append(("evaporation", evaporation_loss,
+                               (LvM, env.pressure_Pa, s.molar_mass_kg_per_mol, s.boiling_K) + common))
+
+    @property
+    def names(self) -> list[str]:
+        return [n for n, _, _ in self.terms]
+
+    def apply(self, T: np.ndarray, h: np.ndarray, dt: float) -> dict[str, float]:
+        """Remove dt × each active loss from h; returns the power of each term [W]."""
+        return {name: kern(self.idx, self.grad, self.alpha, T, h, dt, *args) for name, kern, args in self.terms}

@@ -1,0 +1,234 @@
+"""Energy equation of the melting stage (paper Eq. 11), the terms that need no flow: conduction with
+T-dependent k, latent heat of fusion through α_m, and (in surface_losses.py) convection, radiation and
+evaporation; the laser source S1 is in laser.py.
+
+Formulation. The state is the volumetric enthalpy h [J/m³] of each cell,
+
+    h(T, α') = α'·h1(T) + (1 − α')·ρ2C2·(T − T_min),   h1(T) = ∫ρ1C1 dT + ρ1(T_mid)·L_f·α_m(T)/α1,
+
+which is Eq. 11's ∂(CρT)/∂t + L_f ∂(ρα_m)/∂t with the mixture rules of Eq. 7 written as a conserved
+quantity (see materials.PropertyTables). Forward Euler in finite volumes,
+
+    h_i^{n+1} = h_i^n + Δt [ Σ_faces k_f (T_j − T_i)/Δx² + S1_i − losses_i ],
+
+with k_f the harmonic mean of the cell conductivities k = α'k1(T) + (1 − α')k2 (Eq. 7): the fluxes
+telescope, so the stored enthalpy changes by exactly the absorbed minus the lost energy (round-off
+closure, tested). T^{n+1} is recovered from h^{n+1} by inverting the tabulated h(T, α') (monotone,
+piecewise linear: exact inverse). The walls are adiabatic (paper §3.1: zero gradient); cells listed in
+``fixed`` keep their temperature (Dirichlet cells, used by verification cases) and the energy they take
+in is booked as boundary heat.
+
+Stable time step (this term's own limit): Δt ≤ cfl · min_i C_i Δx² / Σ_f k_f, with C_i the sensible
+volumetric heat capacity (the latent part only adds capacity). The update kernel returns this bound for
+the conductivities it used; the step controller applies it to the next step.
+
+The advection term ∇·(Cρ_T u T) of Eq. 11 is the seam for the flow issue: it will enter as an extra
+flux in :func:`conduct_update` built only when physics.flow is on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .materials import PropertyTables
+
+
+@njit(cache=True, inline="always")
+def _lerp(table, T, T0, inv_dT):
+    x = (T - T0) * inv_dT
+    i = int(x)
+    if i < 0:
+        i = 0
+    elif i > table.size - 2:
+        i = table.size - 2
+    f = x - i
+    return table[i] + f * (table[i + 1] - table[i])
+
+
+@njit(cache=True, parallel=True)
+def cell_conductivity(T, a, k1, k2, T0, inv_dT, k):
+    """k = α'·k1(T) + (1 − α')·k2 (Eq. 7) into the preallocated k."""
+    nz, ny, nx = T.shape
+    for z in prange(nz):
+        for y in range(ny):
+            for x in range(nx):
+                ak = a[z, y, x]
+                k[z, y, x] = ak * _lerp(k1, T[z, y, x], T0, inv_dT) + (1.0 - ak) * k2
+
+
+@njit(cache=True, inline="always")
+def _face(ki, kj):
+    s = ki + kj
+    return 2.0 * ki * kj / s if s > 0.0 else 0.0
+
+
+@njit(cache=True, parallel=True)
+def stability_rate(T, a, k, c1, c2, T0, inv_dT, inv_dx2):
+    """max_i Σ_f k_f / (C_i Δx²) [1/s]: the explicit conduction limit is Δt ≤ 1 / this."""
+    nz, ny, nx = T.shape
+    rmax = 0.0
+    for z in prange(nz):
+        for y in range(ny):
+            for x in range(nx):
+                ki = k[z, y, x]
+                s = 0.0
+                if x > 0:
+                    s += _face(ki, k[z, y, x - 1])
+                if x < nx - 1:
+                    s += _face(ki, k[z, y, x + 1])
+                if y > 0:
+                    s += _face(ki, k[z, y - 1, x])
+                if y < ny - 1:
+                    s += _face(ki, k[z, y + 1, x])
+                if z > 0:
+                    s += _face(ki, k[z - 1, y, x])
+                if z < nz - 1:
+                    s += _face(ki, k[z + 1, y, x])
+                ak = a[z, y, x]
+                ci = ak * _lerp(c1, T[z, y, x], T0, inv_dT) + (1.0 - ak) * c2
+                rmax = max(rmax, s * inv_dx2 / ci)
+    return rmax
+
+
+@njit(cache=True, inline="always")
+def invert_enthalpy(hv, ak, Tguess, h1, c2, T0, dT):
+    """T with α'·h1(T) + (1 − α')·c2·(T − T0) = hv, by a walk from Tguess on the table; NaN if off-table."""
+    n = h1.size
+    i = int((Tguess - T0) / dT)
+    if i < 0:
+        i = 0
+    elif i > n - 2:
+        i = n - 2
+    b = 1.0 - ak
+    lo = ak * h1[i] + b * c2 * (i * dT)
+    hi = ak * h1[i + 1] + b * c2 * ((i + 1) * dT)
+    while hv < lo:
+        i -= 1
+        if i < 0:
+            return math.nan
+        hi = lo
+        lo = ak * h1[i] + b * c2 * (i * dT)
+    while hv > hi:
+        i += 1
+        if i > n - 2:
+            return math.nan
+        lo = hi
+        hi = ak * h1[i + 1] + b * c2 * ((i + 1) * dT)
+    return T0 + dT * (i + (hv - lo) / (hi - lo))
+
+
+@njit(cache=True, parallel=True)
+def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k_out):
+    """One explicit conduction step of Eq. 11 on enthalpy, in place on h; T_out = T(h), k_out = k(T_out).
+
+    Returns (rate, bad): rate = max_i Σ_f k_f/(C_i Δx²) for the k used here (the next step's limit);
+    bad = number of cells whose new temperature is not finite or off the property table.
+    """
+    nz, ny, nx = h.shape
+    inv_dT = 1.0 / dT
+    rmax = 0.0
+    bad = 0
+    for z in prange(nz):
+        for y in range(ny):
+            for x in range(nx):
+                Ti = T[z, y, x]
+                ki = k[z, y, x]
+                q = 0.0
+                s = 0.0
+                if x > 0:
+                    kf = _face(ki, k[z, y, x - 1])
+                    q += kf * (T[z, y, x - 1] - Ti)
+                    s += kf
+                if x < nx - 1:
+                    kf = _face(ki, k[z, y, x + 1])
+                    q += kf * (T[z, y, x + 1] - Ti)
+                    s += kf
+                if y > 0:
+                    kf = _face(ki, k[z, y - 1, x])
+                    q += kf * (T[z, y - 1, x] - Ti)
+                    s += kf
+                if y < ny - 1:
+                    kf = _face(ki, k[z, y + 1, x])
+                    q += kf * (T[z, y + 1, x] - Ti)
+                    s += kf
+                if z > 0:
+                    kf = _face(ki, k[z - 1, y, x])
+                    q += kf * (T[z - 1, y, x] - Ti)
+                    s += kf
+                if z < nz - 1:
+                    kf = _face(ki, k[z + 1, y, x])
+                    q += kf * (T[z + 1, y, x] - Ti)
+                    s += kf
+                ak = a[z, y, x]
+                ci = ak * _lerp(c1, Ti, T0, inv_dT) + (1.0 - ak) * c2
+                rmax = max(rmax, s * inv_dx2 / ci)
+                hv = h[z, y, x] + dt * q * inv_dx2
+                h[z, y, x] = hv
+                Tn = invert_enthalpy(hv, ak, Ti, h1, c2, T0, dT)
+                if not math.isfinite(Tn):
+                    bad += 1
+                    Tn = Ti
+                T_out[z, y, x] = Tn
+                k_out[z, y, x] = ak * _lerp(k1, Tn, T0, inv_dT) + (1.0 - ak) * k2
+    return rmax, bad
+
+
+@njit(cache=True, parallel=True)
+def enthalpy_of(T, a, h1, c2, T0, dT, h):
+    """h(T, α') into the preallocated h (same piecewise-linear table the inversion uses)."""
+    nz, ny, nx = T.shape
+    inv_dT = 1.0 / dT
+    for z in prange(nz):
+        for y in range(ny):
+            for x in range(nx):
+                ak = a[z, y, x]
+                Ti = T[z, y, x]
+                h[z, y, x] = ak * _lerp(h1, Ti, T0, inv_dT) + (1.0 - ak) * c2 * (Ti - T0)
+
+
+class Conduction:
+    """Conduction + latent heat (Eq. 11) on a fixed metal distribution α' (no flow yet)."""
+
+    def __init__(self, tables: PropertyTables, dx: float, alpha: np.ndarray):
+        self.tb = tables
+        self.inv_dx2 = 1.0 / dx ** 2
+        self.alpha = alpha
+        self.k = np.empty_like(alpha)
+        self._T2 = np.empty_like(alpha)
+        self._k2 = np.empty_like(alpha)
+        self.rate = math.nan
+
+    def enthalpy(self, T: np.ndarray) -> np.ndarray:
+        """h(T, α') [J/m³] from the same table the inversion uses."""
+        h = np.empty_like(T)
+        tb = self.tb
+        enthalpy_of(T, self.alpha, tb.h1, tb.rho_c2, tb.T0, tb.dT, h)
+        return h
+
+    def prepare(self, T: np.ndarray, rate: float | None = None) -> None:
+        """Conductivities of T; the stability rate from T unless given (a restart passes the stored one)."""
+        tb = self.tb
+        cell_conductivity(T, self.alpha, tb.k1, tb.k2, tb.T0, 1.0 / tb.dT, self.k)
+        if rate is None:
+            rate = stability_rate(T, self.alpha, self.k, tb.c1, tb.rho_c2, tb.T0, 1.0 / tb.dT, self.inv_dx2)
+        self.rate = float(rate)
+
+    def max_dt(self) -> float:
+        """This term's stable time step [s] (before the cfl factor)."""
+        return 1.0 / self.rate if self.rate > 0 else math.inf
+
+    def step(self, h: np.ndarray, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
+        """Advance h in place by dt; returns (new T array, number of cells off the property table).
+
+        The returned array replaces T (the old one becomes this object's scratch buffer)."""
+        tb = self.tb
+        rate, bad = conduct_update(h, T, self.k, self.alpha, dt, self.inv_dx2, tb.h1, tb.c1, tb.k1,
+                                   tb.rho_c2, tb.k2, tb.T0, tb.dT, self._T2, self._k2)
+        self.rate = rate
+        T_new = self._T2
+        self._T2 = T
+        self.k, self._k2 = self._k2, self.k
+        return T_new, int(bad)

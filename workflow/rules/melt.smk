@@ -1,0 +1,70 @@
+# Per case: the scene file, the melt stage, its metrics and figures.
+
+
+rule scene:
+    input:
+        STUDY_FILE,
+    output:
+        f"{RESULTS}/{{case}}/scene.yaml",
+    log:
+        f"{RESULTS}/logs/{{case}}/scene.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/scene.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow scene {input} --case {wildcards.case} --out {output} > {log} 2>&1"
+
+
+rule melt:
+    input:
+        f"{RESULTS}/{{case}}/scene.yaml",
+    output:
+        f"{RESULTS}/{{case}}/{{layer}}/melt.nc",
+    log:
+        f"{RESULTS}/logs/{{case}}/{{layer}}/melt.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/{{layer}}/melt.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        # an interrupted run leaves melt.restart.nc next to the output; the rerun resumes from it
+        "slmflow melt {input} --out {output} --no-progress > {log} 2>&1"
+
+
+rule metrics:
+    input:
+        f"{RESULTS}/{{case}}/{{layer}}/melt.nc",
+    output:
+        f"{RESULTS}/{{case}}/{{layer}}/metrics.json",
+    log:
+        f"{RESULTS}/logs/{{case}}/{{layer}}/metrics.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/{{layer}}/metrics.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow metrics {input} --out {output} > {log} 2>&1"
+
+
+rule sections:
+    input:
+        f"{RESULTS}/{{case}}/layer00/melt.nc",
+    output:
+        report(
+            f"{RESULTS}/{{case}}/figures/sections.png",
+            caption="../report/sections.rst",
+            category="Melt pools",
+            subcategory="{case}",
+        ),
+    log:
+        f"{RESULTS}/logs/{{case}}/sections.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/sections.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow plot sections {input} --out {output} > {log} 2>&1"
