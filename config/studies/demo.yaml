@@ -6,16 +6,16 @@ description: >
   laser power x energy distribution (Gaussian / uniform top hat of the same radius and power).
 base:
   material: Ti6Al4V
-  domain: {size_um: [600, 300, 250], cell_um: 10, substrate_um: 200}
+  domain: {size_um: [800, 300, 250], cell_um: 10, substrate_um: 200}
   laser:
     power_W: 200
     radius_um: 70            # D_L = 140 um (paper Table 3)
     distribution: gaussian
     speed_m_per_s: 0.6       # paper Table 3
     absorptivity: 0.4        # a typical measured value for Ti-6Al-4V at 1 um; the paper's model is 1.0
-  scan: {tracks: 1, start_um: [100, 150], length_um: 400}
+  scan: {tracks: 1, start_um: [100, 150], length_um: 600}
   physics: {evaporation: true, radiation: true, convection: true}
-  numerics: {t_end_us: 600, checkpoint_every_us: 100}
+  numerics: {t_end_us: 1000, checkpoint_every_us: 100}
 sweep:
   laser.power_W: [150, 200, 300]
   laser.distribution: [gaussian, uniform]

@@ -4,9 +4,16 @@ Along every grid line of an axis, the melt region is where the metal (α' ≥ ½
 ends are located between cell centres by linear interpolation of T − T_l (at the face where the metal
 ends, when it ends before T falls below T_l). The pool's length (x), width (y) are the largest such
 extents; its depth is the distance from the bed top to the deepest crossing along z.
+
+Cell centres of the top metal layer lie Δx/2 below the surface, where a conduction pool is already
+shorter and narrower than at the surface (2 % in length at Δx = R0/8 for the Eagar–Tsai case). The
+surface length and width are therefore extrapolated linearly from the top two metal layers to the bed
+top (second order for a smooth pool boundary).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -44,11 +51,21 @@ def melt_pool_size(T: np.ndarray, alpha: np.ndarray, dx: float, T_liquidus: floa
     F = np.where(metal, T - T_liquidus, -np.inf)
     nz, ny, nx = T.shape
     xc, yc, zc = ((np.arange(n) + 0.5) * dx for n in (nx, ny, nz))
-    with np.errstate(invalid="ignore", divide="ignore"):
+    kt = int(np.floor(bed_top / dx - 0.5))  # top metal layer: centre just below the bed top
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN layers
         lo, hi = _ends(F, 2, xc, dx)
-        length = np.nanmax(hi - lo)
+        length = _surface_max(np.nanmax(hi - lo, axis=1), kt, (bed_top - zc[kt]) / dx if 0 <= kt < nz else 0.0)
         lo, hi = _ends(F, 1, yc, dx)
-        width = np.nanmax(hi - lo)
+        width = _surface_max(np.nanmax(hi - lo, axis=1), kt, (bed_top - zc[kt]) / dx if 0 <= kt < nz else 0.0)
         lo, _ = _ends(F, 0, zc, dx)
         depth = bed_top - np.nanmin(lo)
     return float(length), float(width), float(max(depth, 0.0))
+
+
+def _surface_max(per_layer: np.ndarray, kt: int, frac: float) -> float:
+    """Largest extent over the layers, or the top two layers' value extrapolated to the surface."""
+    best = float(np.nanmax(per_layer))
+    if 1 <= kt < per_layer.size and np.isfinite(per_layer[kt]) and np.isfinite(per_layer[kt - 1]):
+        best = max(best, float(per_layer[kt] + frac * (per_layer[kt] - per_layer[kt - 1])))
+    return best

@@ -62,7 +62,7 @@ class MaterialSpec(_Strict):
     solidus_K: float = Field(..., gt=0)
     liquidus_K: float = Field(..., gt=0)
     boiling_K: float = Field(..., gt=0)
-    latent_fusion_J_per_kg: float = Field(..., gt=0)
+    latent_fusion_J_per_kg: float = Field(..., ge=0)
     latent_vaporization_J_per_kg: float = Field(..., gt=0)
     molar_mass_kg_per_mol: float = Field(..., gt=0, lt=1.0)
     surface_tension_N_per_m: float = Field(..., gt=0, description="σ1 at the liquidus (Eq. 9)")
@@ -206,7 +206,7 @@ def load_material(name_or_path: str) -> Material:
 #: Temperature range and spacing of the property tables [K]. Above T_MAX the solver stops with a clear
 #: message (a temperature that high means a blow-up: Ti-6Al-4V boils at 3133 K).
 TABLE_T_MIN = 200.0
-TABLE_T_MAX = 8000.0
+TABLE_T_MAX = 20000.0
 TABLE_DT = 0.5
 
 

@@ -60,8 +60,15 @@ class Study:
         raise InputError(f"case = {case_id!r}: not in study {self.name!r}; allowed: {', '.join(c.id for c in self.cases)}")
 
 
+def _canonical(v: Any) -> Any:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return [_canonical(x) for x in v] if isinstance(v, (list, tuple)) else v
+    return float(v)
+
+
 def case_id(overrides: dict[str, Any]) -> str:
-    canon = json.dumps(overrides, sort_keys=True, separators=(",", ":"), default=float)
+    """Stable id from the values (200 and 200.0 give the same id)."""
+    canon = json.dumps({k: _canonical(v) for k, v in overrides.items()}, sort_keys=True, separators=(",", ":"))
     return "c" + hashlib.sha1(canon.encode()).hexdigest()[:10]
 
 

@@ -1,0 +1,34 @@
+# The two commands of the README: `make demo` and `make test` (plus `make bench`).
+# Only Python 3.11+ is needed: the first target creates .venv and installs the pinned dependencies.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+STUDY  ?= config/studies/demo.yaml
+CORES  ?= 2
+export NUMBA_CACHE_DIR ?= $(CURDIR)/.venv/numba-cache
+
+.PHONY: install demo test bench report clean
+
+$(STAMP): pyproject.toml requirements.lock
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -r requirements.lock
+	$(BIN)/python -m pip install -q --no-deps -e .
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/snakemake --profile workflow/profiles/default --cores $(CORES) --config study=$(STUDY)
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/snakemake --profile workflow/profiles/default --cores 1 --config study=$(STUDY) --report results/$$($(BIN)/python -c "import sys; from slmflow.study import load_study; print(load_study(sys.argv[1]).name)" $(STUDY))/report.html
+	@$(BIN)/python -c "import sys; from slmflow.study import load_study; n = load_study(sys.argv[1]).name; print(f'\ndemo done:\n  table   results/{n}/tables/melt_pool.csv\n  figures results/{n}/figures/ and results/{n}/<case>/figures/\n  report  results/{n}/report.html')" $(STUDY)
+
+test: $(STAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python benchmarks/run.py
+
+clean:
+	rm -rf results/* .snakemake benchmarks/out

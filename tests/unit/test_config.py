@@ -1,0 +1,79 @@
+"""Config validation: one clear line naming key, value and what is allowed; CLI exit code 2."""
+
+import json
+
+import pytest
+import yaml
+
+from slmflow.config import scene_json_schema, validate_scene
+from slmflow.errors import InputError
+from slmflow.study import load_study
+
+from ..conftest import ROOT, run_cli
+
+
+def _bad(d, path, value):
+    node = d
+    for p in path[:-1]:
+        node = node[p]
+    node[path[-1]] = value
+    return d
+
+
+@pytest.mark.parametrize("path, value, needle", [
+    (("laser", "power_W"), -5, "laser.power_W = -5"),
+    (("laser", "powr_W"), 5, "laser.powr_W: unknown key"),
+    (("laser", "distribution"), "donut", "laser.distribution = 'donut'"),
+    (("laser", "radius_um"), "wide", "laser.radius_um = 'wide'"),
+    (("domain", "cell_um"), 20, "domain.cell_um = 20"),        # coarser than R0/4 = 10
+    (("scan", "length_um"), 500, "leaves the domain"),
+    (("scan", "start_um"), [60, 400], "leave the domain"),
+    (("physics", "flow"), True, "flow = true is not implemented"),
+    (("physics", "marangoni"), True, "marangoni = true is not implemented"),
+])
+def test_invalid_scene_names_key(small_scene_dict, path, value, needle):
+    with pytest.raises(InputError) as e:
+        validate_scene(_bad(small_scene_dict, path, value))
+    msg = str(e.value)
+    assert needle in msg and "\n" not in msg
+
+
+def test_cli_exits_2_with_one_line(tmp_path, small_scene_dict):
+    small_scene_dict["laser"]["power_W"] = -1
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(small_scene_dict))
+    out = tmp_path / "melt.nc"
+    r = run_cli("melt", f, "--out", out)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "laser.power_W = -1" in lines[0] and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_cli_bad_yaml_and_missing_file(tmp_path):
+    f = tmp_path / "broken.yaml"
+    f.write_text("domain: [1, 2\n")
+    assert run_cli("validate", f).returncode == 2
+    r = run_cli("validate", tmp_path / "nope.yaml")
+    assert r.returncode == 2 and "no such file" in r.stderr
+
+
+def test_schema_in_sync():
+    stored = json.loads((ROOT / "workflow" / "schemas" / "scene.schema.json").read_text())
+    assert stored == json.loads(json.dumps(scene_json_schema(), sort_keys=True)), \
+        "regenerate with: slmflow schema --out workflow/schemas/scene.schema.json"
+
+
+def test_studies_expand_with_stable_ids():
+    st = load_study(ROOT / "config" / "studies" / "demo.yaml")
+    assert len(st.cases) == 6
+    again = load_study(ROOT / "config" / "studies" / "demo.yaml")
+    assert [c.id for c in st.cases] == [c.id for c in again.cases]
+    assert len({c.id for c in st.cases}) == 6
+    paper = load_study(ROOT / "config" / "studies" / "paper_single_track.yaml")
+    assert {c.scene.domain.cell_um for c in paper.cases} == {4.0}
+
+
+def test_case_id_ignores_float_formatting():
+    from slmflow.study import case_id
+    assert case_id({"laser.power_W": 200}) == case_id({"laser.power_W": 200.0})

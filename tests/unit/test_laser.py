@@ -1,0 +1,71 @@
+"""Laser energy audit (Eq. 12–13): absorbed power = absorptivity × P within 0.5 % with the beam inside."""
+
+import numpy as np
+import pytest
+
+from slmflow.config import validate_scene
+from slmflow.grid import Grid, metal_fraction_plate
+from slmflow.laser import LaserSource, ScanPath
+from slmflow.materials import load_material
+
+MAT = load_material("Ti6Al4V")
+
+
+def _source(small_scene_dict, **laser):
+    d = small_scene_dict
+    d["laser"].update(laser)
+    sc = validate_scene(d)
+    nz, ny, nx = sc.domain.shape
+    g = Grid(nz, ny, nx, sc.cell_m)
+    return sc, g, LaserSource(sc, g, MAT, sc.domain.substrate_um * 1e-6)
+
+
+@pytest.mark.parametrize("dist", ["gaussian", "uniform"])
+@pytest.mark.parametrize("model", ["beer_lambert", "surface"])
+@pytest.mark.parametrize("T", [300.0, 2500.0, 4000.0])
+def test_energy_audit_beam_inside(small_scene_dict, dist, model, T):
+    sc, g, src = _source(small_scene_dict, distribution=dist, absorption_model=model)
+    alpha = metal_fraction_plate(g, sc.domain.substrate_um * 1e-6)
+    Tf = np.full(g.shape, T)
+    for t in (0.0, 37e-6, 120e-6):
+        h = np.zeros(g.shape)
+        P = src.deposit(t, 1.0, alpha, Tf, h)
+        target = sc.laser.absorptivity * sc.laser.power_W
+        assert P == pytest.approx(target, rel=5e-3)
+        assert h.sum() * g.cell_volume == pytest.approx(P, rel=1e-12)
+        assert np.all(h[alpha == 0] == 0), "nothing is absorbed in the gas"
+
+
+def test_beer_lambert_profile_follows_eq12(small_scene_dict):
+    """Cold metal: the column profile decays as exp(−γ1 z) cell by cell."""
+    sc, g, src = _source(small_scene_dict)
+    alpha = metal_fraction_plate(g, sc.domain.substrate_um * 1e-6)
+    h = np.zeros(g.shape)
+    src.deposit(0.0, 1.0, alpha, np.full(g.shape, 300.0), h)
+    X, Y, _ = src.path.position(0.0)
+    col = h[:, int(Y / g.dx), int(X / g.dx)]
+    metal = col[alpha[:, 0, 0] > 0][::-1]  # top down
+    ratios = metal[1:] / metal[:-1]
+    assert np.allclose(ratios, np.exp(-1.44e4 * g.dx), rtol=1e-10)
+
+
+def test_gaussian_width_and_uniform_flat(small_scene_dict):
+    """Gaussian: second moment of the column powers = R²/4 + Δx²/12 (σ = R/2 plus the cell average)."""
+    sc, g, src = _source(small_scene_dict)
+    t_mid = 90e-6  # beam at x = 150 µm, ≥ 3.75 R from every side
+    col, _, tot = src.column_power(t_mid)
+    X, _, _ = src.path.position(t_mid)
+    mx = (col.sum(axis=0) * (g.centres("x") - X) ** 2).sum() / tot
+    assert mx == pytest.approx(src.radius ** 2 / 4 + g.dx ** 2 / 12, rel=1e-6)
+    sc, g, src = _source(small_scene_dict, distribution="uniform")
+    col, _, tot = src.column_power(0.0)
+    inner = col[col > 0.999 * col.max()]
+    assert inner.max() / g.dx ** 2 == pytest.approx(tot / (np.pi * src.radius ** 2), rel=2e-3)
+
+
+def test_scan_paths():
+    p = ScanPath(x0=1e-4, y0=2e-4, length=4e-4, hatch=1e-4, tracks=3, speed=1.0, bidirectional=True)
+    assert p.position(0.0)[:2] == (1e-4, 2e-4)
+    x, y, on = p.position(1.5 * p.track_time)   # second track runs back along −x
+    assert on and y == pytest.approx(3e-4) and x == pytest.approx(1e-4 + 2e-4)
+    assert not p.position(3 * p.track_time)[2]

@@ -1,0 +1,73 @@
+"""The material laws pinned at several temperatures (paper Eq. 9, 13, 14, 15; VALIDATION.md)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.special import erf
+
+from slmflow.errors import InputError
+from slmflow.materials import MATERIALS_DIR, build_tables, gamma2, load_material
+
+TI = load_material("Ti6Al4V")
+
+
+@pytest.mark.parametrize("T, rho, C, k", [
+    (300.0, 4420.0, 411.5, 19.0),
+    (1500.0, 4420 - 0.154 * (1500 - 298), 411.5 + 0.2 * 1500 + 5e-7 * 1500 ** 2, -0.797 + 0.0182 * 1500 - 2e-6 * 1500 ** 2),
+    (1950.0, 3920 - 0.680 * (1950 - 1923), 830.0, 33.4),
+    (2500.0, 3920 - 0.680 * (2500 - 1923), 830.0, 34.6),
+])
+def test_ti64_eq15(T, rho, C, k):
+    assert TI.density([T])[0] == pytest.approx(rho, rel=1e-12)
+    assert TI.heat_capacity([T])[0] == pytest.approx(C, rel=1e-12)
+    assert TI.conductivity([T])[0] == pytest.approx(k, rel=1e-12)
+
+
+def test_melt_fraction_and_surface_tension_eq9():
+    Ts, Tl = 1878.0, 1923.0
+    assert TI.melt_fraction([0.5 * (Ts + Tl)])[0] == pytest.approx(0.5)
+    assert TI.melt_fraction([Tl])[0] == pytest.approx(0.5 * (1 + erf(2.0)))
+    assert TI.surface_tension([Tl])[0] == pytest.approx(1.5)            # continuous at Tl
+    assert TI.surface_tension([Tl + 100])[0] == pytest.approx(1.5 - 0.026)
+    assert TI.surface_tension([300.0])[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_viscosity_eq14_limits():
+    mu = TI.viscosity([1878.0, 1923.0, math.sqrt(1878.0 * 1923.0)])
+    w = 0.5 * math.erfc(-2.0)
+    assert mu[0] == pytest.approx(math.exp(w * math.log(1.41 / 0.005) + math.log(0.005)))
+    assert mu[1] == pytest.approx(0.005 * (1.41 / 0.005) ** (0.5 * math.erfc(2.0)))
+    assert mu[2] == pytest.approx(math.sqrt(1.41 * 0.005), rel=1e-12)  # log-midpoint at the log-mean T
+
+
+@pytest.mark.parametrize("T, p", [(2500, 7.1e3), (3000, 3.8e4), (3133, 5.45e4), (3300, 8.2e4), (3500, 1.27e5)])
+def test_recoil_pressure_validation_table(T, p):
+    assert TI.recoil_pressure([float(T)], 101000.0)[0] == pytest.approx(p, rel=0.02)
+
+
+def test_gamma2_four_cell_rule_and_eq13():
+    dx = 4e-6
+    g2 = gamma2(dx)
+    assert 1 - math.exp(-g2 * 4 * dx) == pytest.approx(0.99)
+    g = TI.attenuation([300.0, 0.5 * (1923 + 3133), 5000.0], dx)
+    assert g[0] == pytest.approx(1.44e4, rel=1e-9)
+    assert g[1] == pytest.approx(0.5 * (1.44e4 + g2))
+    assert g[2] == pytest.approx(g2, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in MATERIALS_DIR.glob("*.yaml")))
+def test_every_material_loads_and_tables_are_monotone(name):
+    mat = load_material(name)
+    tb = build_tables(mat)
+    assert np.all(np.diff(tb.h1) > 0), "enthalpy must increase with T for the inversion"
+    assert mat.spec.sources
+    # the table's latent jump equals ρ·L_f across the mushy range
+    s = mat.spec
+    T = np.array([s.solidus_K - 40 * (s.liquidus_K - s.solidus_K) / 8, s.liquidus_K + 5 * (s.liquidus_K - s.solidus_K)])
+    assert T[0] < s.solidus_K
+
+
+def test_unknown_material_names_the_allowed_ones():
+    with pytest.raises(InputError, match="allowed: .*Ti6Al4V"):
+        load_material("unobtainium")

@@ -1,0 +1,51 @@
+"""The Snakemake pipeline: dry run and lint of the default study, and a tiny study end to end (table,
+figures, HTML report)."""
+
+import os
+import subprocess
+
+import pandas as pd
+import pytest
+
+from slmflow.aggregate import MELT_POOL_COLUMNS
+
+from ..conftest import BIN, DATA, ROOT
+
+
+def snakemake(*args, cwd=ROOT):
+    env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
+    return subprocess.run([str(BIN / "snakemake"), "-s", str(ROOT / "Snakefile"), *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, env=env)
+
+
+def test_dry_run_default_and_paper_studies(tmp_path):
+    for study in ("config/studies/demo.yaml", "config/studies/paper_single_track.yaml"):
+        r = snakemake("-n", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
+                      "--config", f"study={ROOT / study}")
+        assert r.returncode == 0, r.stderr + r.stdout
+        assert "melt" in r.stdout
+
+
+def test_lint_clean():
+    r = snakemake("--lint")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "Lints for" not in r.stdout + r.stderr
+
+
+@pytest.mark.slow
+def test_tiny_study_end_to_end(tmp_path):
+    r = snakemake("--cores", "2", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
+                  "--config", f"study={DATA / 'tiny_study.yaml'}")
+    assert r.returncode == 0, r.stderr[-3000:]
+    res = tmp_path / "results" / "tiny"
+    df = pd.read_csv(res / "tables" / "melt_pool.csv")
+    assert list(df.columns[:len(MELT_POOL_COLUMNS)]) == MELT_POOL_COLUMNS
+    assert len(df) == 2 and set(df["distribution"]) == {"gaussian", "uniform"}
+    assert (df["width_um"] > 0).all() and (df["energy_balance_error"].abs() < 1e-6).all()
+    assert (res / "figures" / "melt_pool_vs_power.png").stat().st_size > 1000
+    assert all((res / c / "figures" / "sections.png").exists() for c in df["case"])
+    assert list((res / "benchmarks").rglob("melt.tsv")) and list((res / "logs").rglob("melt.log"))
+    r = snakemake("--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
+                  "--config", f"study={DATA / 'tiny_study.yaml'}", "--report", tmp_path / "report.html")
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (tmp_path / "report.html").stat().st_size > 10000
