@@ -118,6 +118,12 @@ def _tophat_columns(xf, yf, dx, X, Y, R, power, nsub, i0, i1, j0, j1, out):
     return absorbed
 
 
+@njit(cache=True, inline="always")
+def _gamma(T, g1, g2, cw, mid):
+    """γ(T) of Eq. 13: γ1 + (γ2 − γ1)/2·[1 + erf(4/(T_LV − T_l)·(T − (T_LV + T_l)/2))]."""
+    return g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(cw * (T - mid)))
+
+
 @njit(cache=True)
 def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tlv):
     """Absorb each column's power down the column (Eq. 12–13) straight into the enthalpy h.
@@ -135,8 +141,7 @@ def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tl
             tau = 0.0
             for k in range(nz - 1, -1, -1):
                 if a[k, j, i] != 0.0:
-                    g = g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(cw * (T[k, j, i] - mid)))
-                    tau += g * a[k, j, i] * dz
+                    tau += _gamma(T[k, j, i], g1, g2, cw, mid) * a[k, j, i] * dz
             if tau == 0.0:
                 continue
             norm = P / (1.0 - math.exp(-tau))
@@ -146,8 +151,7 @@ def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tl
                 ak = a[k, j, i]
                 if ak == 0.0:
                     continue
-                g = g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(cw * (T[k, j, i] - mid)))
-                tau += g * ak * dz
+                tau += _gamma(T[k, j, i], g1, g2, cw, mid) * ak * dz
                 e_bot = math.exp(-tau)
                 q = norm * (e_top - e_bot)
                 h[k, j, i] += dt * q * inv_vol
