@@ -47,7 +47,7 @@ def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
               (x, z, T[:, jy, :], "x [µm]", "z [µm]", f"A–A, y = {y[jy]:.0f} µm"),
               (y, z, T[:, :, ix], "y [µm]", "z [µm]", f"B–B, x = {x[ix]:.0f} µm")]
     for ax, (h, v, F, xl, yl, title) in zip(axs, panels):
-        im = ax.pcolormesh(h, v, F, shading="nearest", cmap="inferno", vmin=float(ds.attrs.get("T0", np.nanmin(T))), vmax=vmax)
+        im = ax.pcolormesh(h, v, F, shading="nearest", cmap="inferno", vmin=float(np.nanmin(T)), vmax=vmax)
         if np.nanmax(F) >= Tl:
             ax.contour(h, v, np.nan_to_num(F, nan=0.0), levels=[Tl], colors="w", linewidths=1.2)
         ax.set_aspect("equal")

@@ -62,10 +62,15 @@ def test_every_material_loads_and_tables_are_monotone(name):
     tb = build_tables(mat)
     assert np.all(np.diff(tb.h1) > 0), "enthalpy must increase with T for the inversion"
     assert mat.spec.sources
-    # the table's latent jump equals ρ·L_f across the mushy range
+    # across the mushy range the table's enthalpy rises by the sensible part plus ρ(T_mid)·L_f·Δα_m
     s = mat.spec
-    T = np.array([s.solidus_K - 40 * (s.liquidus_K - s.solidus_K) / 8, s.liquidus_K + 5 * (s.liquidus_K - s.solidus_K)])
-    assert T[0] < s.solidus_K
+    w = s.liquidus_K - s.solidus_K
+    ia, ib = (int(round((T - tb.T0) / tb.dT)) for T in (s.solidus_K - 2 * w, s.liquidus_K + 2 * w))
+    Ta, Tb = tb.T0 + tb.dT * ia, tb.T0 + tb.dT * ib
+    sensible = np.sum(0.5 * (tb.c1[ia + 1:ib + 1] + tb.c1[ia:ib])) * tb.dT
+    rho_mid = mat.density([0.5 * (s.solidus_K + s.liquidus_K)])[0]
+    dm = mat.melt_fraction([Tb])[0] - mat.melt_fraction([Ta])[0]
+    assert tb.h1[ib] - tb.h1[ia] - sensible == pytest.approx(rho_mid * s.latent_fusion_J_per_kg * dm, rel=1e-9)
 
 
 def test_unknown_material_names_the_allowed_ones():
