@@ -40,6 +40,21 @@ def _timed(f) -> float:
     return time.perf_counter() - t
 
 
+@njit(cache=True, parallel=True)
+def plain_stencil(h, T, k, dt, inv_dx2):
+    """A bare variable-coefficient heat stencil: the roofline reference for conduct_update's flux part."""
+    nz, ny, nx = h.shape
+    for z in prange(1, nz - 1):
+        for y in range(1, ny - 1):
+            for x in range(1, nx - 1):
+                Ti, ki = T[z, y, x], k[z, y, x]
+                q = 0.0
+                for dz, dy, dx in ((0, 0, -1), (0, 0, 1), (0, -1, 0), (0, 1, 0), (-1, 0, 0), (1, 0, 0)):
+                    kj = k[z + dz, y + dy, x + dx]
+                    q += 2.0 * ki * kj / (ki + kj) * (T[z + dz, y + dy, x + dx] - Ti)
+                h[z, y, x] += dt * q * inv_dx2
+
+
 def speed_vs_error() -> None:
     import pandas as pd
     from slmflow.analytic import eagar_tsai_pool
@@ -89,7 +104,7 @@ def thermal_step_speed(bw: float) -> None:
         "scan": {"start_um": [100, 200], "length_um": 520}, "numerics": {"t_end_us": 900, "checkpoint_every_us": 50}})
     m = MeltModel(sc)
     n = m.grid.ncells
-    for _ in range(3):
+    for _ in range(300):  # heat up: a melt pool under the beam, so the table walks are realistic
         m.step(m.stable_dt())
     reps = 20
     t_step = min(_timed(lambda: m.step(m.stable_dt())) for _ in range(reps))
@@ -103,6 +118,11 @@ def thermal_step_speed(bw: float) -> None:
     print(f"  grid {m.grid.shape[::-1]} = {n:,} cells; active terms: {', '.join(m.active_terms)}")
     print(f"  conduction kernel: {n / t_kernel:.3e} cell-updates/s, {bytes_per_cell * n / t_kernel / 1e9:.1f} GB/s "
           f"→ ratio to triad {bytes_per_cell * n / t_kernel / bw:.2f} (target ≥ 0.6)")
+    hs = h.copy()
+    plain_stencil(hs, T, c.k, 1e-9, c.inv_dx2)
+    t_plain = min(_timed(lambda: plain_stencil(hs, T, c.k, 1e-9, c.inv_dx2)) for _ in range(reps))
+    print(f"  reference, plain variable-k 7-point stencil (no enthalpy inversion, no k(T), interior only): "
+          f"{n / t_plain:.3e} cell-updates/s, ratio to triad {4 * 8 * n / t_plain / bw:.2f} (reads h, T, k, writes h)")
     print(f"  whole thermal step (laser + losses + conduction): {t_step * 1e3:.1f} ms, {n / t_step:.3e} cell-updates/s, "
           f"ratio to triad {bytes_per_cell * n / t_step / bw:.2f}")
 

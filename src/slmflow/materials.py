@@ -250,5 +250,10 @@ def build_tables(mat: Material, *, T_min: float = TABLE_T_MIN, T_max: float = TA
     rho_mid = float(mat.density(np.array([0.5 * (s.solidus_K + s.liquidus_K)]))[0])
     h1 = sens + rho_mid * s.latent_fusion_J_per_kg * mat.melt_fraction(T)
     g = s.gas
-    return PropertyTables(T0=T_min, dT=dT, h1=h1, c1=c1, k1=mat.conductivity(Tc),
+    k1 = mat.conductivity(Tc)
+    if not (np.all(k1 > 0) and np.all(c1 > 0)):
+        bad = "conductivity" if not np.all(k1 > 0) else "density × heat capacity"
+        Tbad = float(T[np.argmin(k1 if bad == "conductivity" else c1)])
+        raise InputError(f"material {s.name!r}: {bad} is not positive at {Tbad:g} K; the thermal solver needs k, ρC > 0")
+    return PropertyTables(T0=T_min, dT=dT, h1=h1, c1=c1, k1=k1,
                           rho_c2=g.density_kg_per_m3 * g.heat_capacity_J_per_kg_K, k2=g.conductivity_W_per_m_K)

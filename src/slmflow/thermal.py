@@ -120,59 +120,99 @@ def invert_enthalpy(hv, ak, Tguess, h1, c2, T0, dT):
     return T0 + dT * (i + (hv - lo) / (hi - lo))
 
 
-@njit(cache=True, parallel=True)
+# Fast-math flags for the update kernel: reassociation, reciprocal and contraction let LLVM vectorise the
+# stencil rows; 'nnan'/'ninf' are deliberately left out so the NaN guard below is not optimised away.
+_FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+@njit(cache=True, inline="always", fastmath=_FAST)
+def _harmonic(ki, kj):
+    return 2.0 * ki * kj / (ki + kj)
+
+
+@njit(cache=True, parallel=True, fastmath=_FAST)
 def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k_out):
     """One explicit conduction step of Eq. 11 on enthalpy, in place on h; T_out = T(h), k_out = k(T_out).
 
     Returns (rate, bad): rate = max_i Σ_f k_f/(C_i Δx²) for the k used here (the next step's limit);
     bad = number of cells whose new temperature is not finite or off the property table.
+
+    Per (z, y) row, in three branch-free-as-possible sweeps (this is what makes the kernel vectorise):
+    y/z faces with 0/1 weights at the walls (adiabatic), x faces once each and applied to both cells
+    (exactly antisymmetric, so the fluxes telescope), then the stability rate and the table inversion
+    with k(T_new) interpolated at the same table index. Conductivities are positive (materials.py), so
+    the harmonic mean needs no zero guard.
     """
     nz, ny, nx = h.shape
     inv_dT = 1.0 / dT
+    n = h1.size
+    T_top = T0 + dT * (n - 1)
+    c = dt * inv_dx2
     rmax = 0.0
     bad = 0
     for z in prange(nz):
+        wzm = 1.0 if z > 0 else 0.0
+        wzp = 1.0 if z < nz - 1 else 0.0
+        zm = max(z - 1, 0)
+        zp = min(z + 1, nz - 1)
+        s_row = np.empty(nx)
         for y in range(ny):
+            wym = 1.0 if y > 0 else 0.0
+            wyp = 1.0 if y < ny - 1 else 0.0
+            ym = max(y - 1, 0)
+            yp = min(y + 1, ny - 1)
+            Tr, kr, hr, ar = T[z, y], k[z, y], h[z, y], a[z, y]
+            Tym, kym, Typ, kyp = T[z, ym], k[z, ym], T[z, yp], k[z, yp]
+            Tzm, kzm, Tzp, kzp = T[zm, y], k[zm, y], T[zp, y], k[zp, y]
+            To, ko = T_out[z, y], k_out[z, y]
             for x in range(nx):
-                Ti = T[z, y, x]
-                ki = k[z, y, x]
-                q = 0.0
-                s = 0.0
-                if x > 0:
-                    kf = _face(ki, k[z, y, x - 1])
-                    q += kf * (T[z, y, x - 1] - Ti)
-                    s += kf
-                if x < nx - 1:
-                    kf = _face(ki, k[z, y, x + 1])
-                    q += kf * (T[z, y, x + 1] - Ti)
-                    s += kf
-                if y > 0:
-                    kf = _face(ki, k[z, y - 1, x])
-                    q += kf * (T[z, y - 1, x] - Ti)
-                    s += kf
-                if y < ny - 1:
-                    kf = _face(ki, k[z, y + 1, x])
-                    q += kf * (T[z, y + 1, x] - Ti)
-                    s += kf
-                if z > 0:
-                    kf = _face(ki, k[z - 1, y, x])
-                    q += kf * (T[z - 1, y, x] - Ti)
-                    s += kf
-                if z < nz - 1:
-                    kf = _face(ki, k[z + 1, y, x])
-                    q += kf * (T[z + 1, y, x] - Ti)
-                    s += kf
-                ak = a[z, y, x]
-                ci = ak * _lerp(c1, Ti, T0, inv_dT) + (1.0 - ak) * c2
-                rmax = max(rmax, s * inv_dx2 / ci)
-                hv = h[z, y, x] + dt * q * inv_dx2
-                h[z, y, x] = hv
+                Ti = Tr[x]
+                ki = kr[x]
+                f3 = wym * _harmonic(ki, kym[x])
+                f4 = wyp * _harmonic(ki, kyp[x])
+                f5 = wzm * _harmonic(ki, kzm[x])
+                f6 = wzp * _harmonic(ki, kzp[x])
+                q = f3 * (Tym[x] - Ti) + f4 * (Typ[x] - Ti) + f5 * (Tzm[x] - Ti) + f6 * (Tzp[x] - Ti)
+                s_row[x] = f3 + f4 + f5 + f6
+                hr[x] += c * q
+            for x in range(nx - 1):
+                f = _harmonic(kr[x], kr[x + 1])
+                g = c * f * (Tr[x + 1] - Tr[x])
+                hr[x] += g
+                hr[x + 1] -= g
+                s_row[x] += f
+                s_row[x + 1] += f
+            for x in range(nx):
+                ak = ar[x]
+                xi = (Tr[x] - T0) * inv_dT
+                i = min(max(int(xi), 0), n - 2)
+                fr = xi - i
+                ci = ak * (c1[i] + fr * (c1[i + 1] - c1[i])) + (1.0 - ak) * c2
+                rmax = max(rmax, s_row[x] * inv_dx2 / ci)
+            for x in range(nx):
+                Ti = Tr[x]
+                ak = ar[x]
+                hv = hr[x]
+                if ak == 0.0:  # pure gas: h = c2 (T − T0), no table
+                    Tn = T0 + hv / c2
+                    if math.isfinite(Tn) and T0 <= Tn <= T_top:
+                        To[x] = Tn
+                    else:
+                        bad += 1
+                        To[x] = Ti
+                    ko[x] = k2
+                    continue
                 Tn = invert_enthalpy(hv, ak, Ti, h1, c2, T0, dT)
                 if not math.isfinite(Tn):
                     bad += 1
-                    Tn = Ti
-                T_out[z, y, x] = Tn
-                k_out[z, y, x] = ak * _lerp(k1, Tn, T0, inv_dT) + (1.0 - ak) * k2
+                    To[x] = Ti
+                    ko[x] = kr[x]
+                    continue
+                To[x] = Tn
+                xi = (Tn - T0) * inv_dT
+                i = min(max(int(xi), 0), n - 2)
+                fr = xi - i
+                ko[x] = ak * (k1[i] + fr * (k1[i + 1] - k1[i])) + (1.0 - ak) * k2
     return rmax, bad
 
 
