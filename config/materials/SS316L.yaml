@@ -35,3 +35,5 @@ gas:
   heat_capacity_J_per_kg_K: 1164
   conductivity_W_per_m_K: 0.0263
   viscosity_Pa_s: 1.5e-5
+young_modulus_Pa: 193.0e+9          # room temperature; ASM handbook
+poisson_ratio: 0.27

@@ -42,3 +42,5 @@ gas:                                  # Table 3 ("air")
   heat_capacity_J_per_kg_K: 1164
   conductivity_W_per_m_K: 0.0263
   viscosity_Pa_s: 1.5e-5
+young_modulus_Pa: 110.0e+9          # room temperature; VALIDATION.md DEM contacts; ASM handbook
+poisson_ratio: 0.34

@@ -91,6 +91,18 @@ def _cmd_plot(a):
         plots.melt_pool_vs_power(a.input, a.out)
 
 
+def _cmd_pack(a):
+    from .config import load_powder_scene
+    from .stages.powder import run_pack
+    run_pack(load_powder_scene(a.config), a.out, progress=False if a.no_progress else None)
+
+
+def _cmd_layer(a):
+    from .config import load_powder_scene
+    from .stages.powder import run_layer
+    run_layer(load_powder_scene(a.config), a.input, a.out, progress=False if a.no_progress else None)
+
+
 def _cmd_schema(a):
     from .config import scene_json_schema
     text = json.dumps(scene_json_schema(), indent=2, sort_keys=True) + "\n"
@@ -118,6 +130,26 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--in", dest="start", help="start from the state_T field of this checkpoint")
     s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
     s.set_defaults(func=_cmd_melt)
+
+    s = sub.add_parser("pack", help="stage pack: settle a powder layer on the substrate (DEM)", description=
+                       "Rain powder (config psd) onto the substrate of the DEM box, let it settle to static "
+                       "equilibrium (config settle), strike it off at pack.layer_um and settle again. Writes the "
+                       "particles, contacts and the packing-fraction profile to OUT (netCDF, 'particle' dimension).")
+    s.add_argument("config", help="powder scene YAML (see config/README.md, section 'Powder scenes')")
+    s.add_argument("--out", required=True, help="output netCDF checkpoint")
+    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    s.set_defaults(func=_cmd_pack)
+
+    s = sub.add_parser("layer", help="stage layer: a roller spreads a new powder layer (DEM)", description=
+                       "Put a heap of standby powder at x = 0, let it settle, drive the roller (config roller) "
+                       "across the box with its lowest point roller.layer_um above the layer below (the input "
+                       "checkpoint: free powder and fixed particles of a replaced track), remove what is pushed "
+                       "past x = Lx, settle, and write the bed to OUT.")
+    s.add_argument("config", help="powder scene YAML")
+    s.add_argument("--in", dest="input", required=True, help="checkpoint of the layer below (pack, layer or replace stage)")
+    s.add_argument("--out", required=True, help="output netCDF checkpoint")
+    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    s.set_defaults(func=_cmd_layer)
 
     s = sub.add_parser("metrics", help="quasi-steady melt-pool size and energy balance of a melt checkpoint")
     s.add_argument("melt", help="melt-stage netCDF checkpoint")
@@ -166,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"slmflow: error: {exc}", file=sys.stderr)
         return 2
     except NumericalError as exc:
-        print(f"slmflow: numerical failure: {exc}; the last good restart point is kept", file=sys.stderr)
+        print(f"slmflow: numerical failure: {exc}; earlier checkpoints (and a melt run's restart point) are kept", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
         print("slmflow: interrupted; run the same command again to resume from the restart point", file=sys.stderr)

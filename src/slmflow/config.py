@@ -219,3 +219,159 @@ def load_scene(path: str | Path) -> Scene:
 def scene_json_schema() -> dict:
     """JSON schema of a scene, exported to workflow/schemas/scene.schema.json (kept in sync by a test)."""
     return Scene.model_json_schema()
+
+
+# ================================================================================================
+# Powder scenes (stages pack and layer): DEM + optional unresolved CFD–DEM gas coupling (paper §2.1)
+# ================================================================================================
+
+class PowderDomain(_Section):
+    """The DEM box (paper Table 4 "DEM domain"): substrate top at z = substrate_um, walls at y = 0, Ly."""
+
+    size_um: tuple[float, float, float] = Field(..., description="DEM box Lx, Ly, Lz [µm]; x is the spreading direction")
+    substrate_um: float = Field(..., gt=0, description="height of the substrate top (the bottom wall) [µm]")
+
+    @model_validator(mode="after")
+    def _sizes(self) -> "PowderDomain":
+        for axis, L in zip("xyz", self.size_um):
+            if L <= 0:
+                raise ValueError(f"size_um[{axis}] = {L}: must be > 0")
+        if self.substrate_um >= self.size_um[2]:
+            raise ValueError(f"substrate_um = {self.substrate_um}: must be < Lz = {self.size_um[2]}")
+        return self
+
+
+class SizeDistribution(_Section):
+    """Particle diameters (dem/psd.py). Default: Ti-6Al-4V of the paper's Fig. 1a read as radii 9–28 µm."""
+
+    kind: Literal["lognormal", "tabulated", "monodisperse"] = Field("lognormal", description="distribution family")
+    mean_diameter_um: float = Field(36.0, gt=0, description="mean diameter (lognormal, before truncation) or the diameter (monodisperse) [µm]")
+    sigma_ln: float = Field(0.25, ge=0, description="standard deviation of ln d (lognormal) [-]")
+    min_diameter_um: float = Field(18.0, gt=0, description="truncation: smallest diameter [µm]")
+    max_diameter_um: float = Field(56.0, gt=0, description="truncation: largest diameter [µm]")
+    table_edges_um: list[float] | None = Field(None, description="tabulated: diameter bin edges [µm], increasing")
+    table_fractions: list[float] | None = Field(None, description="tabulated: number fraction per bin (len = edges − 1)")
+
+    @model_validator(mode="after")
+    def _check(self) -> "SizeDistribution":
+        if self.min_diameter_um > self.max_diameter_um:
+            raise ValueError(f"min_diameter_um = {self.min_diameter_um} > max_diameter_um = {self.max_diameter_um}")
+        if self.kind == "tabulated":
+            e, f = self.table_edges_um, self.table_fractions
+            if not e or not f or len(e) != len(f) + 1 or any(b <= a for a, b in zip(e, e[1:])) or min(f) < 0 or sum(f) <= 0:
+                raise ValueError("tabulated: table_edges_um must increase and have one more entry than table_fractions (≥ 0, sum > 0)")
+        elif self.kind == "lognormal" and not (self.min_diameter_um < self.mean_diameter_um < self.max_diameter_um):
+            raise ValueError(f"mean_diameter_um = {self.mean_diameter_um}: must lie inside [min_diameter_um, max_diameter_um]")
+        return self
+
+    @property
+    def max_d_um(self) -> float:
+        if self.kind == "monodisperse":
+            return self.mean_diameter_um
+        if self.kind == "tabulated":
+            return self.table_edges_um[-1]
+        return self.max_diameter_um
+
+    @property
+    def min_d_um(self) -> float:
+        if self.kind == "monodisperse":
+            return self.mean_diameter_um
+        if self.kind == "tabulated":
+            return self.table_edges_um[0]
+        return self.min_diameter_um
+
+
+class ContactSection(_Section):
+    """Hertz–Mindlin contact constants (dem/contact.py). The paper does not list them; the defaults are
+    common powder-spreading values for Ti-6Al-4V (e.g. Meier et al. 2019, Parteli & Pöschel 2016)."""
+
+    young_modulus_Pa: float | None = Field(1.0e8, gt=0, description="Young's modulus used by the contacts [Pa]; null = the material's "
+                                           "(110 GPa for Ti-6Al-4V). Default softened to 1e8 Pa, common for spreading: the time step grows "
+                                           "~33x; overlaps grow ~(E0/E)^(2/5) but stay < 1 % of the radius at these speeds")
+    restitution: float = Field(0.5, gt=0, le=1, description="normal restitution coefficient e [-]")
+    friction: float = Field(0.5, ge=0, description="sliding friction coefficient μ (particle–particle and particle–wall) [-]")
+    rolling_friction: float = Field(0.05, ge=0, description="rolling-resistance coefficient μr of the CDT model [-]")
+    time_step_fraction: float = Field(0.15, gt=0, le=0.2, description="time step as a fraction of the smallest particle's Rayleigh time [-]")
+
+
+class PackSection(_Section):
+    """Stage pack: rain powder on the substrate, settle, strike off at the layer thickness, settle again."""
+
+    layer_um: float = Field(100.0, gt=0, description="powder layer thickness above the substrate [µm] (paper: 100)")
+    fill_factor: float = Field(1.6, ge=1, description="powder rained in, as a multiple of the layer volume at packing 0.55 [-]")
+    seed: int = Field(1, ge=0, description="random seed of sizes and insertion positions (same seed → same bed)")
+
+
+class RollerSection(_Section):
+    """Stage layer: the roller (paper §3.1: radius 1000 µm, length 500 µm across the bed)."""
+
+    radius_um: float = Field(1000.0, gt=0, description="roller radius [µm]")
+    length_um: float = Field(500.0, gt=0, description="roller length along y [µm]; must cover the bed width")
+    layer_um: float = Field(100.0, gt=0, description="new layer: gap between the roller's lowest point and the top of the layer below [µm]")
+    speed_m_per_s: float = Field(0.1, gt=0, description="traverse speed of the roller along +x [m/s]")
+    angular_velocity_rad_per_s: float = Field(0.0, description="spin about +y [rad/s]; speed/radius is rolling, negative is counter-rotation")
+    standby_length_um: float = Field(200.0, gt=0, description="x extent of the standby powder heap in front of the roller [µm]")
+    dose_factor: float = Field(1.5, ge=1, description="standby powder volume as a multiple of the new layer's (Lx × Ly × layer_um at packing 0.55) [-]")
+    seed: int = Field(2, ge=0, description="random seed of the standby powder")
+
+
+class GasSection(_Section):
+    """Unresolved CFD–DEM gas (paper Eq. 2–4): off means the powder moves in vacuum (no drag, no buoyancy)."""
+
+    enabled: bool = Field(False, description="couple the gas (Hill–Koch drag, buoyancy, locally averaged Navier–Stokes)")
+    cell_um: float = Field(120.0, gt=0, description="gas cell size [µm]; must be ≥ 3 largest particle diameters (paper §2.1)")
+
+
+class SettleSection(_Section):
+    """When a settling run counts as static equilibrium."""
+
+    ke_fraction: float = Field(1e-4, gt=0, lt=1, description="stop when kinetic energy < this fraction of its peak [-] ...")
+    max_speed_m_per_s: float = Field(5e-3, gt=0, description="... and the fastest particle is slower than this [m/s]")
+    max_time_us: float = Field(60000.0, gt=0, description="give up (error) if not at rest after this simulated time [µs]")
+    check_every_us: float = Field(50.0, gt=0, description="how often the criteria are evaluated and progress shown [µs]")
+
+
+class PowderScene(BaseModel):
+    """A powder scene for the pack and layer stages."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    material: str = Field("Ti6Al4V", description="material name (config/materials/<name>.yaml) or path")
+    domain: PowderDomain
+    psd: SizeDistribution = Field(default_factory=SizeDistribution)
+    contact: ContactSection = Field(default_factory=ContactSection)
+    pack: PackSection = Field(default_factory=PackSection)
+    roller: RollerSection = Field(default_factory=RollerSection)
+    gas: GasSection = Field(default_factory=GasSection)
+    settle: SettleSection = Field(default_factory=SettleSection)
+
+    @model_validator(mode="after")
+    def _check(self) -> "PowderScene":
+        Lx, Ly, Lz = self.domain.size_um
+        if self.domain.substrate_um + self.pack.layer_um >= Lz:
+            raise ValueError(f"pack.layer_um = {self.pack.layer_um}: substrate + layer must be < Lz = {Lz}")
+        if self.psd.max_d_um >= min(Ly, self.pack.layer_um * 4):
+            raise ValueError(f"psd: largest diameter {self.psd.max_d_um} µm does not fit the box width / layer")
+        if self.roller.length_um < Ly:
+            raise ValueError(f"roller.length_um = {self.roller.length_um}: must cover the bed width Ly = {Ly}")
+        if self.gas.enabled and self.gas.cell_um < 3 * self.psd.max_d_um:
+            raise ValueError(f"gas.cell_um = {self.gas.cell_um}: must be ≥ 3 largest particle diameters "
+                             f"({3 * self.psd.max_d_um:g} µm, paper §2.1)")
+        return self
+
+    def config_json(self) -> str:
+        return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+
+def validate_powder_scene(data: dict[str, Any], source: str = "config") -> PowderScene:
+    """Validate a powder-scene mapping; InputError with one line when bad."""
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: expected a mapping of sections (domain, psd, contact, …), got {type(data).__name__}")
+    try:
+        return PowderScene.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(exc, f"{source}: ")) from None
+
+
+def load_powder_scene(path: str | Path) -> PowderScene:
+    return validate_powder_scene(read_yaml(path), str(path))

@@ -76,6 +76,8 @@ class MaterialSpec(_Strict):
     heat_capacity_J_per_kg_K: list[Piece]
     conductivity_W_per_m_K: list[Piece]
     gas: Gas
+    young_modulus_Pa: float | None = Field(None, gt=0, description="E of the solid (DEM contacts) [Pa]")
+    poisson_ratio: float | None = Field(None, gt=0, lt=0.5, description="ν of the solid (DEM contacts) [-]")
 
     @model_validator(mode="after")
     def _check(self) -> "MaterialSpec":

@@ -1,0 +1,266 @@
+"""The powder stages: ``pack`` (rain powder on the substrate, settle, strike off at the layer thickness,
+settle again) and ``layer`` (a roller pushes standby powder over whatever lies below, then settle). Both
+write a particle checkpoint (netCDF, ``particle`` dimension) that the next stage reads.
+
+A stage writes only its final file, atomically; a run that fails (bad input, not at rest within the time
+limit, a non-finite state) leaves any earlier checkpoint untouched.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time as wallclock
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from tqdm import tqdm
+
+from ..config import UM, US, PowderScene
+from ..dem import bed
+from ..dem.engine import DEM, Particles, stable_dt
+from ..dem.walls import Roller, box_planes, plane
+from ..errors import InputError, NumericalError
+from ..io.checkpoint import global_attrs, read_checkpoint, write_checkpoint
+from ..materials import load_material
+
+log = logging.getLogger("slmflow.powder")
+
+#: Steps between removals of overflow particles in the layer stage (a cheap O(N) check).
+DRAIN_EVERY = 200
+PARTICLE_VARS = ("px", "py", "pz", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "particle_id", "fixed")
+
+
+class Run:
+    """A DEM system for one stage plus its bookkeeping (peak kinetic energy, wall time, gas model)."""
+
+    def __init__(self, scene: PowderScene, p: Particles, planes: np.ndarray, progress: bool | None):
+        self.scene = scene
+        self.mat = load_material(scene.material)
+        law = bed.contact_law(scene, self.mat)
+        self.law = law
+        r_min = 0.5 * scene.psd.min_d_um * UM
+        if p.n:
+            r_min = min(r_min, float(p.rad.min()))
+        self.dem = DEM(p, law, planes, dt=stable_dt(law, r_min, p.density, scene.contact.time_step_fraction))
+        self.gas = None
+        if scene.gas.enabled:
+            from ..coupling.unresolved import GasCoupling
+            d = scene.domain
+            self.gas = GasCoupling(self.mat.spec.gas, (0.0, 0.0, d.substrate_um * UM),
+                                   tuple(L * UM for L in d.size_um), scene.gas.cell_um * UM)
+        self.peak_ke = 0.0
+        self.t0 = wallclock.perf_counter()
+        self.show = sys.stderr.isatty() if progress is None else progress
+
+    @property
+    def gas_model(self) -> str:
+        return "hill_koch_unresolved" if self.gas is not None else "none"
+
+    def step(self, n: int) -> None:
+        d = self.dem
+        for _ in range(n):
+            if self.gas is not None:
+                self.gas.apply(d)
+            d.step()
+            if self.after_step is not None:
+                self.after_step(d)
+
+    after_step = None
+
+    def check_finite(self, what: str) -> None:
+        p = self.dem.p
+        if not (np.isfinite(p.pos).all() and np.isfinite(p.vel).all()):
+            raise NumericalError(f"{what}: non-finite particle position or velocity at step {self.dem.steps} "
+                                 f"(t = {self.dem.time / US:.1f} µs); time step {self.dem.dt:.3g} s too large?")
+
+    def settle(self, what: str) -> None:
+        """Run until static equilibrium (settle section) or fail."""
+        s = self.scene.settle
+        every, nmax = bed.settle_time_steps(self.scene, self.dem.dt)
+        d = self.dem
+        bar = tqdm(total=round(s.max_time_us), unit="µs", disable=not self.show, desc=what,
+                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} µs max [{elapsed}] {postfix}")
+        start = d.steps
+        try:
+            while True:
+                self.step(every)
+                self.check_finite(what)
+                ke = d.kinetic_energy()
+                self.peak_ke = max(self.peak_ke, ke)
+                vmax = d.max_speed()
+                bar.n = round((d.steps - start) * d.dt / US)
+                bar.set_postfix_str(f"KE/peak {ke / self.peak_ke if self.peak_ke else 0:.1e}, v_max {vmax:.2e} m/s")
+                if ke <= s.ke_fraction * self.peak_ke and vmax <= s.max_speed_m_per_s:
+                    break
+                if d.steps - start >= nmax:
+                    raise NumericalError(f"{what}: not at rest after {s.max_time_us:g} µs (KE/peak = "
+                                         f"{ke / self.peak_ke:.2e}, v_max = {vmax:.2e} m/s); raise settle.max_time_us")
+        finally:
+            bar.close()
+        log.info("%s: at rest after %.0f µs (%d steps, %d particles)", what, (d.steps - start) * d.dt / US,
+                 d.steps - start, d.p.n)
+
+    def dataset(self, stage: str, layer_top_m: float, extra: dict) -> xr.Dataset:
+        d, sc = self.dem, self.scene
+        p = d.p
+        sub = sc.domain.substrate_um * UM
+        dz = 0.25 * sc.psd.mean_diameter_um * UM
+        edges = np.arange(sub, max(layer_top_m, float((p.pos[:, 2] + p.rad).max()) if p.n else sub) + dz, dz)
+        Lx, Ly = (L * UM for L in sc.domain.size_um[:2])
+        prof = bed.slab_profile(p.pos[:, 2].copy(), p.rad, edges) / (Lx * Ly * dz)
+        pv = lambda a, u, ln: xr.DataArray(a, dims=("particle",), attrs={"units": u, "long_name": ln})  # noqa: E731
+        data = {
+            "px": pv(p.pos[:, 0], "m", "particle centre x"), "py": pv(p.pos[:, 1], "m", "particle centre y"),
+            "pz": pv(p.pos[:, 2], "m", "particle centre z"),
+            "vx": pv(p.vel[:, 0], "m s-1", "velocity x"), "vy": pv(p.vel[:, 1], "m s-1", "velocity y"),
+            "vz": pv(p.vel[:, 2], "m s-1", "velocity z"),
+            "wx": pv(p.omg[:, 0], "rad s-1", "angular velocity x"), "wy": pv(p.omg[:, 1], "rad s-1", "angular velocity y"),
+            "wz": pv(p.omg[:, 2], "rad s-1", "angular velocity z"),
+            "radius": pv(p.rad, "m", "particle radius"),
+            "particle_id": pv(p.pid, "1", "particle id (stable across stages)"),
+            "fixed": pv(p.fixed.astype(np.int8), "1", "1 = fixed (solidified track), 0 = free powder"),
+            "packing_fraction": xr.DataArray(prof, dims=("z_bin",), attrs={"units": "1", "long_name": "solid fraction of the slab over the whole box"}),
+        }
+        coords = {"z_bin": xr.DataArray(0.5 * (edges[1:] + edges[:-1]), dims=("z_bin",), attrs={"units": "m", "long_name": "slab centre height", "axis": "Z", "positive": "up"})}
+        ds = xr.Dataset(data, coords=coords)
+        ds.attrs.update(global_attrs(stage, sc.config_json(), d.time, d.steps, wallclock.perf_counter() - self.t0,
+                                     contacts=int(d.contacts), gas_model=self.gas_model, dt_s=d.dt,
+                                     density_kg_per_m3=p.density, substrate_top_m=sub, layer_top_m=layer_top_m,
+                                     young_modulus_used_Pa=self.law.young_Pa, neighbour_rebuilds=d.rebuilds, **extra))
+        return ds
+
+
+def layer_packing(p: Particles, scene: PowderScene, z_lo: float, z_hi: float) -> float:
+    """Solid fraction of the layer [z_lo, z_hi] in a core box one largest diameter away from the side walls."""
+    dmax = scene.psd.max_d_um * UM
+    Lx, Ly = (L * UM for L in scene.domain.size_um[:2])
+    return bed.packing_in_box(p.pos, p.rad, (dmax, dmax, z_lo), (Lx - dmax, Ly - dmax, z_hi),
+                              scene.psd.min_d_um * UM / 10)
+
+
+def run_pack(scene: PowderScene, out: str | Path, progress: bool | None = None) -> xr.Dataset:
+    """Stage pack (see module docstring)."""
+    out = Path(out)
+    mat = load_material(scene.material)
+    d = scene.domain
+    Lx, Ly, Lz = (L * UM for L in d.size_um)
+    sub, layer = d.substrate_um * UM, scene.pack.layer_um * UM
+    rng = np.random.default_rng(scene.pack.seed)
+    radii = bed.draw_radii(scene, rng, scene.pack.fill_factor * bed.NOMINAL_PACKING * Lx * Ly * layer)
+    pos = bed.insertion_positions(radii, (0.0, 0.0), (Lx, Ly), sub, rng)
+    p = Particles.create(pos, radii, bed.solid_density(mat))
+    run = Run(scene, p, box_planes((0.0, 0.0, sub), (Lx, Ly, Lz)), progress)
+    log.info("pack: %d particles rained on %.0f × %.0f µm, dt = %.3g s (%s gas)", p.n, Lx / UM, Ly / UM, run.dem.dt, run.gas_model)
+    run.settle("pack: settle")
+    n_before = run.dem.p.n
+    pp = run.dem.p
+    keep = pp.pos[:, 2] + pp.rad <= sub + layer
+    run.dem.set_particles(pp.subset(keep))
+    log.info("pack: struck off at %.0f µm above the substrate: %d of %d particles stay", layer / UM, keep.sum(), n_before)
+    run.settle("pack: settle after strike-off")
+    phi = layer_packing(run.dem.p, scene, sub, sub + layer)
+    ds = run.dataset("pack", sub + layer, {"layer_packing_fraction": phi, "particles_inserted": n_before})
+    write_checkpoint(ds, out)
+    log.info("pack: %d particles, layer packing fraction %.3f → %s", run.dem.p.n, phi, out)
+    return ds
+
+
+def read_particles(path: str | Path) -> tuple[Particles, xr.Dataset]:
+    """Particles of a pack or layer checkpoint (InputError when it is not one)."""
+    ds = read_checkpoint(path, require=PARTICLE_VARS)
+    if ds.attrs["stage"] not in ("pack", "layer", "replace"):
+        raise InputError(f"{path}: stage = {ds.attrs['stage']!r}; expected pack, layer or replace")
+    g = lambda k: ds[k].values.astype(float)  # noqa: E731
+    p = Particles.create(np.stack([g("px"), g("py"), g("pz")], axis=1), g("radius"), float(ds.attrs["density_kg_per_m3"]),
+                         pid=ds["particle_id"].values.astype(np.int64), fixed=ds["fixed"].values.astype(bool),
+                         vel=np.stack([g("vx"), g("vy"), g("vz")], axis=1), omg=np.stack([g("wx"), g("wy"), g("wz")], axis=1))
+    return p, ds
+
+
+def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bool | None = None) -> xr.Dataset:
+    """Stage layer: roller spreading of a new layer over the input bed (see module docstring)."""
+    out = Path(out)
+    below, src = read_particles(inp)
+    mat = load_material(scene.material)
+    d, rs = scene.domain, scene.roller
+    Lx, Ly, Lz = (L * UM for L in d.size_um)
+    sub = d.substrate_um * UM
+    z_below = float(src.attrs["layer_top_m"])
+    if not math.isclose(float(src.attrs["substrate_top_m"]), sub, rel_tol=1e-9):
+        raise InputError(f"{inp}: substrate top {float(src.attrs['substrate_top_m']) / UM:g} µm; the scene has domain.substrate_um = {d.substrate_um}")
+    z_gap = z_below + rs.layer_um * UM            # roller's lowest point
+    R = rs.radius_um * UM
+    # standby heap in front of the roller, dose_factor × the new layer's powder, rained from the bed top
+    # up; it starts falling when the roller starts moving (the roller reaches it after |x0| / speed)
+    rng = np.random.default_rng(rs.seed)
+    L_heap = rs.standby_length_um * UM
+    vol = rs.dose_factor * bed.NOMINAL_PACKING * Lx * Ly * rs.layer_um * UM
+    radii = bed.draw_radii(scene, rng, vol)
+    pos = bed.insertion_positions(radii, (0.0, 0.0), (L_heap, Ly), z_below, rng)
+    start_id = int(below.pid.max()) + 1 if below.n else 0
+    heap = Particles.create(pos, radii, below.density if below.n else bed.solid_density(mat),
+                            pid=start_id + np.arange(radii.size))
+    p = Particles.concat(below, heap) if below.n else heap
+    # build area: a container up to the top of the layer below at x = Lx (above it powder overflows);
+    # feed box: a temporary wall at x = L_heap above the bed holds the standby powder while it settles
+    planes = box_planes((0.0, 0.0, sub), (Lx, Ly, Lz), x_high_top=z_below)
+    feed_wall = plane((L_heap, 0.0, 0.0), (-1, 0, 0), z_min=z_below + 0.5 * scene.psd.max_d_um * UM)
+    run = Run(scene, p, np.vstack([planes, feed_wall]), progress)
+    log.info("layer: %d particles below, %d standby; roller R = %.0f µm, gap at %.0f µm, %.3g m/s",
+             below.n, heap.n, R / UM, (z_gap - sub) / UM, rs.speed_m_per_s)
+    run.settle("layer: settle standby powder in the feed box")
+    run.dem.planes = planes                  # open the feed box
+    run.dem.hist_w = np.ascontiguousarray(run.dem.hist_w[:, list(range(planes.shape[0])) + [-1]])
+    heap_top = float((run.dem.p.pos[:, 2] + run.dem.p.rad).max())
+    h_top = heap_top - z_gap
+    reach = math.sqrt(max(0.0, 2 * R * h_top - h_top ** 2)) if h_top < R else R
+    x0 = -reach - 0.5 * scene.psd.max_d_um * UM   # the roller's front clears the heap at every height
+    roller = Roller(x0, z_gap + R, R, 0.5 * (Ly - rs.length_um * UM), 0.5 * (Ly + rs.length_um * UM),
+                    rs.speed_m_per_s, rs.angular_velocity_rad_per_s)
+    dem = run.dem
+    x_end = Lx + reach
+    n_travel = int(math.ceil((x_end - x0) / (rs.speed_m_per_s * dem.dt)))
+    dem.roller = roller.as_array()
+    removed = [0]
+
+    def drain(sys_):
+        if sys_.steps % DRAIN_EVERY == 0:  # overflow: powder past the container wall at x = Lx leaves
+            gone = sys_.p.pos[:, 0] > Lx + sys_.p.rad
+            if gone.any():
+                removed[0] += int(gone.sum())
+                sys_.set_particles(sys_.p.subset(~gone))
+
+    def move_roller_and_drain(sys_):
+        sys_.roller[0] += rs.speed_m_per_s * sys_.dt
+        drain(sys_)
+
+    run.after_step = move_roller_and_drain
+    every = max(1, n_travel // 100)
+    bar = tqdm(total=n_travel, unit="step", disable=not run.show, desc="layer: roller")
+    done = 0
+    while done < n_travel:
+        k = min(every, n_travel - done)
+        run.step(k)
+        done += k
+        run.check_finite("layer: roller")
+        run.peak_ke = max(run.peak_ke, dem.kinetic_energy())
+        bar.update(k)
+    bar.close()
+    dem.roller = np.zeros(8)
+    run.after_step = drain
+    run.settle("layer: settle new layer")
+    run.after_step = None
+    gone = dem.p.pos[:, 0] > Lx
+    removed[0] += int(gone.sum())
+    dem.set_particles(dem.p.subset(~gone))
+    phi = layer_packing(dem.p, scene, z_below, z_gap)
+    ds = run.dataset("layer", z_gap, {"layer_packing_fraction": phi, "standby_particles": heap.n,
+                                      "overflow_particles": removed[0], "input_checkpoint": str(inp),
+                                      "layer_bottom_m": z_below})
+    write_checkpoint(ds, out)
+    log.info("layer: %d particles, new-layer packing fraction %.3f, %d pushed over the end → %s",
+             dem.p.n, phi, removed[0], out)
+    return ds
