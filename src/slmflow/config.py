@@ -245,7 +245,7 @@ class SizeDistribution(_Section):
     """Particle diameters (dem/psd.py). Default: Ti-6Al-4V of the paper's Fig. 1a read as radii 9–28 µm."""
 
     kind: Literal["lognormal", "tabulated", "monodisperse"] = Field("lognormal", description="distribution family")
-    mean_diameter_um: float = Field(36.0, gt=0, description="mean diameter (lognormal, before truncation) or the diameter (monodisperse) [µm]")
+    mean_diameter_um: float = Field(36.0, gt=0, description="mean diameter (lognormal: of the truncated distribution) or the diameter (monodisperse) [µm]")
     sigma_ln: float = Field(0.25, ge=0, description="standard deviation of ln d (lognormal) [-]")
     min_diameter_um: float = Field(18.0, gt=0, description="truncation: smallest diameter [µm]")
     max_diameter_um: float = Field(56.0, gt=0, description="truncation: largest diameter [µm]")
@@ -309,7 +309,9 @@ class RollerSection(_Section):
     length_um: float = Field(500.0, gt=0, description="roller length along y [µm]; must cover the bed width")
     layer_um: float = Field(100.0, gt=0, description="new layer: gap between the roller's lowest point and the top of the layer below [µm]")
     speed_m_per_s: float = Field(0.1, gt=0, description="traverse speed of the roller along +x [m/s]")
-    angular_velocity_rad_per_s: float = Field(0.0, description="spin about +y [rad/s]; speed/radius is rolling, negative is counter-rotation")
+    angular_velocity_rad_per_s: float | None = Field(None, description="spin about +y [rad/s]; null = speed/radius (rolling without slip "
+                                                      "on the new layer: it compresses the powder, paper §3.1), 0 = a sliding cylinder, "
+                                                      "negative = counter-rotation")
     standby_length_um: float = Field(200.0, gt=0, description="x extent of the standby powder heap in front of the roller [µm]")
     dose_factor: float = Field(1.5, ge=1, description="standby powder volume as a multiple of the new layer's (Lx × Ly × layer_um at packing 0.55) [-]")
     seed: int = Field(2, ge=0, description="random seed of the standby powder")

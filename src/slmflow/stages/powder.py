@@ -219,7 +219,7 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
     reach = math.sqrt(max(0.0, 2 * R * h_top - h_top ** 2)) if h_top < R else R
     x0 = -reach - 0.5 * scene.psd.max_d_um * UM   # the roller's front clears the heap at every height
     roller = Roller(x0, z_gap + R, R, 0.5 * (Ly - rs.length_um * UM), 0.5 * (Ly + rs.length_um * UM),
-                    rs.speed_m_per_s, rs.angular_velocity_rad_per_s)
+                    rs.speed_m_per_s, rs.speed_m_per_s / R if rs.angular_velocity_rad_per_s is None else rs.angular_velocity_rad_per_s)
     dem = run.dem
     x_end = Lx + reach
     n_travel = int(math.ceil((x_end - x0) / (rs.speed_m_per_s * dem.dt)))
