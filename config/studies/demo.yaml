@@ -19,3 +19,12 @@ base:
 sweep:
   laser.power_W: [150, 200, 300]
   laser.distribution: [gaussian, uniform]
+# Powder stages (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread layer.
+# Not yet coupled to the melt cases above (that is the powder-melting issue); shown as its own figures/table.
+powder:
+  material: Ti6Al4V
+  domain: {size_um: [400, 200, 400], substrate_um: 80}
+  pack: {layer_um: 100, seed: 1}
+  roller: {layer_um: 100, speed_m_per_s: 0.2, standby_length_um: 150, seed: 2}
+  gas: {enabled: false}        # see README: the gas changes packing by < ... and costs ...
+powder_layers: 1

@@ -40,3 +40,24 @@ def write_table(df: pd.DataFrame, out: str | Path) -> None:
     tmp = out.with_suffix(out.suffix + ".tmp")
     df.to_csv(tmp, index=False, float_format="%.6g")
     tmp.replace(out)
+
+
+POWDER_COLUMNS = ["stage", "file", "particles", "layer_packing_fraction", "gas_model", "contacts", "steps",
+                  "simulated_time_us", "wall_s", "particle_steps_per_s", "young_modulus_used_Pa"]
+
+
+def powder_table(beds: list[str | Path]) -> pd.DataFrame:
+    """One row per pack/layer checkpoint (read through the stage's own reader, so bad files exit 2)."""
+    from .stages.powder import read_particles
+    rows = []
+    for f in beds:
+        p, ds = read_particles(f)
+        a = ds.attrs
+        wall = float(a["wall_time_s"])
+        rows.append({"stage": a["stage"], "file": Path(f).name, "particles": p.n,
+                     "layer_packing_fraction": float(a["layer_packing_fraction"]), "gas_model": a["gas_model"],
+                     "contacts": int(a["contacts"]), "steps": int(a["steps"]),
+                     "simulated_time_us": float(a["simulated_time_s"]) * 1e6, "wall_s": wall,
+                     "particle_steps_per_s": float(a.get("particle_steps", 0)) / wall if wall > 0 else float("nan"),
+                     "young_modulus_used_Pa": float(a["young_modulus_used_Pa"])})
+    return pd.DataFrame(rows, columns=POWDER_COLUMNS)

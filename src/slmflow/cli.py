@@ -87,20 +87,27 @@ def _cmd_plot(a):
     from . import plots
     if a.kind == "sections":
         plots.melt_sections(a.input, a.out)
+    elif a.kind == "bed":
+        plots.powder_bed(a.input, a.out)
     else:
         plots.melt_pool_vs_power(a.input, a.out)
 
 
 def _cmd_pack(a):
-    from .config import load_powder_scene
     from .stages.powder import run_pack
-    run_pack(load_powder_scene(a.config), a.out, progress=False if a.no_progress else None)
+    from .study import load_powder_any
+    run_pack(load_powder_any(a.config), a.out, progress=False if a.no_progress else None)
 
 
 def _cmd_layer(a):
-    from .config import load_powder_scene
     from .stages.powder import run_layer
-    run_layer(load_powder_scene(a.config), a.input, a.out, progress=False if a.no_progress else None)
+    from .study import load_powder_any
+    run_layer(load_powder_any(a.config), a.input, a.out, progress=False if a.no_progress else None)
+
+
+def _cmd_powder_table(a):
+    from .aggregate import powder_table, write_table
+    write_table(powder_table(a.beds), a.out)
 
 
 def _cmd_schema(a):
@@ -135,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "Rain powder (config psd) onto the substrate of the DEM box, let it settle to static "
                        "equilibrium (config settle), strike it off at pack.layer_um and settle again. Writes the "
                        "particles, contacts and the packing-fraction profile to OUT (netCDF, 'particle' dimension).")
-    s.add_argument("config", help="powder scene YAML (see config/README.md, section 'Powder scenes')")
+    s.add_argument("config", help="powder scene YAML, or a study file with a 'powder:' section (see config/README.md)")
     s.add_argument("--out", required=True, help="output netCDF checkpoint")
     s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
     s.set_defaults(func=_cmd_pack)
@@ -145,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "across the box with its lowest point roller.layer_um above the layer below (the input "
                        "checkpoint: free powder and fixed particles of a replaced track), remove what is pushed "
                        "past x = Lx, settle, and write the bed to OUT.")
-    s.add_argument("config", help="powder scene YAML")
+    s.add_argument("config", help="powder scene YAML, or a study file with a 'powder:' section")
     s.add_argument("--in", dest="input", required=True, help="checkpoint of the layer below (pack, layer or replace stage)")
     s.add_argument("--out", required=True, help="output netCDF checkpoint")
     s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
@@ -176,8 +183,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_table)
 
-    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, or 'study' from a table")
-    s.add_argument("kind", choices=["sections", "study"])
+    s = sub.add_parser("powder-table", help="one CSV row per pack/layer checkpoint: particles, packing, gas model, cost")
+    s.add_argument("beds", nargs="+", help="pack/layer netCDF checkpoints")
+    s.add_argument("--out", required=True)
+    s.set_defaults(func=_cmd_powder_table)
+
+    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, 'study' from a table, 'bed' of a pack/layer checkpoint")
+    s.add_argument("kind", choices=["sections", "study", "bed"])
     s.add_argument("input")
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_plot)

@@ -74,3 +74,46 @@ def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
         ax.grid(alpha=0.3)
     axs[0].legend()
     _save(fig, out)
+
+
+def powder_bed(bed_nc: str | Path, out: str | Path) -> None:
+    """A pack/layer checkpoint: top view and a side section (|y − Ly/2| < d_mean) of the particles coloured
+    by diameter, and the packing fraction against height."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    from .stages.powder import read_particles
+    p, ds = read_particles(bed_nc)
+    um = 1e6
+    d = 2 * p.rad * um
+    sub = float(ds.attrs["substrate_top_m"]) * um
+    top = float(ds.attrs["layer_top_m"]) * um
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), gridspec_kw={"width_ratios": [2, 2, 1]})
+    norm = plt.Normalize(d.min() if d.size else 0, d.max() if d.size else 1)
+    cmap = plt.get_cmap("viridis")
+
+    def disks(ax, cx, cy, r, c):
+        coll = PatchCollection([Circle((a, b), rr) for a, b, rr in zip(cx, cy, r)], cmap=cmap, norm=norm)
+        coll.set_array(c)
+        ax.add_collection(coll)
+        return coll
+    order = np.argsort(p.pos[:, 2])          # draw the top particles last in the top view
+    coll = disks(axes[0], p.pos[order, 0] * um, p.pos[order, 1] * um, p.rad[order] * um, d[order])
+    axes[0].set(title="top view", xlabel="x [µm]", ylabel="y [µm]")
+    y_mid = 0.5 * (p.pos[:, 1].min() + p.pos[:, 1].max()) if p.n else 0
+    band = np.abs(p.pos[:, 1] - y_mid) < (np.mean(p.rad) if p.n else 1)
+    disks(axes[1], p.pos[band, 0] * um, p.pos[band, 2] * um, p.rad[band] * um, d[band])
+    axes[1].axhline(sub, color="k", lw=1)
+    axes[1].axhline(top, color="tab:red", lw=0.8, ls="--", label="layer top")
+    axes[1].set(title=f"side section |y − {y_mid:.0f}| < r̄", xlabel="x [µm]", ylabel="z [µm]")
+    axes[1].legend(loc="upper right", fontsize=7)
+    for ax in axes[:2]:
+        ax.set_aspect("equal")
+        ax.autoscale_view()
+    axes[2].plot(ds["packing_fraction"].values, ds["z_bin"].values * um, "o-", ms=3)
+    axes[2].axhline(top, color="tab:red", lw=0.8, ls="--")
+    axes[2].set(title="packing fraction", xlabel="solid fraction [-]", ylabel="z [µm]", xlim=(0, 0.75))
+    fig.colorbar(coll, ax=axes[:2], label="diameter [µm]", shrink=0.8)
+    fig.suptitle(f"{ds.attrs['stage']}: {p.n} particles, layer packing {float(ds.attrs['layer_packing_fraction']):.3f}, "
+                 f"gas {ds.attrs['gas_model']}", fontsize=9)
+    _save(fig, out)

@@ -26,7 +26,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .config import Scene, format_validation_error, read_yaml, validate_scene
+from .config import PowderScene, Scene, format_validation_error, read_yaml, validate_powder_scene, validate_scene
 from .errors import InputError
 
 
@@ -37,6 +37,8 @@ class StudySpec(BaseModel):
     description: str = Field("", description="one paragraph for the report")
     base: dict[str, Any] = Field(..., description="the base scene (see config/README.md)")
     sweep: dict[str, list[Any]] = Field(default_factory=dict, description="dotted scene key → list of values")
+    powder: dict[str, Any] | None = Field(None, description="a powder scene (stages pack and layer; see config/README.md)")
+    powder_layers: int = Field(1, ge=0, description="layer stages after pack (each spreads one new layer)")
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,8 @@ class Study:
     description: str
     axes: dict[str, list[Any]]
     cases: list[Case]
+    powder: PowderScene | None = None
+    powder_layers: int = 0
 
     def case(self, case_id: str) -> Case:
         for c in self.cases:
@@ -105,4 +109,16 @@ def load_study(path: str | Path) -> Study:
     ids = [c.id for c in cases]
     if len(set(ids)) != len(ids):
         raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis)")
-    return Study(spec.name, spec.description, dict(spec.sweep), cases)
+    powder = validate_powder_scene(spec.powder, f"{path} [powder]") if spec.powder is not None else None
+    return Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0)
+
+
+def load_powder_any(path: str | Path) -> PowderScene:
+    """A powder scene from a powder-scene file or from the ``powder:`` section of a study file."""
+    raw = read_yaml(path)
+    if isinstance(raw, dict) and "base" in raw:
+        st = load_study(path)
+        if st.powder is None:
+            raise InputError(f"{path}: study has no 'powder:' section; add one or pass a powder scene file")
+        return st.powder
+    return validate_powder_scene(raw, str(path))

@@ -11,6 +11,20 @@ STUDY_OUTPUTS = [
     f"{RESULTS}/figures/melt_pool_vs_power.png",
 ] + expand(f"{RESULTS}/{{case}}/figures/sections.png", case=CASES)
 
+# powder stages, when the study has a `powder:` section
+BED_NAMES = (
+    ["pack"] + [f"layer{n:02d}" for n in range(1, STUDY.powder_layers + 1)] if STUDY.powder is not None else []
+)
+POWDER_BEDS = [f"{RESULTS}/powder/{b}.nc" for b in BED_NAMES]
+if BED_NAMES:
+    STUDY_OUTPUTS += [f"{RESULTS}/tables/powder.csv"] + [f"{RESULTS}/powder/figures/{b}.png" for b in BED_NAMES]
+
+
+def layer_below(wildcards):
+    """Input of layer NN: the pack for layer 01, else layer NN−1."""
+    n = int(wildcards.n)
+    return f"{RESULTS}/powder/pack.nc" if n == 1 else f"{RESULTS}/powder/layer{n - 1:02d}.nc"
+
 
 wildcard_constraints:
     case=r"c[0-9a-f]{10}",

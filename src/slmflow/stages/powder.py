@@ -59,8 +59,11 @@ class Run:
     def gas_model(self) -> str:
         return "hill_koch_unresolved" if self.gas is not None else "none"
 
+    particle_steps = 0
+
     def step(self, n: int) -> None:
         d = self.dem
+        self.particle_steps += n * d.p.n
         for _ in range(n):
             if self.gas is not None:
                 self.gas.apply(d)
@@ -69,6 +72,13 @@ class Run:
                 self.after_step(d)
 
     after_step = None
+
+    def gas_attrs(self) -> dict:
+        if self.gas is None:
+            return {}
+        g = self.gas
+        return {"gas_cells": int(np.prod(g.n)), "gas_cell_m": float(g.h.max()), "gas_couple_every": g.every,
+                "gas_max_cell_reynolds": g.max_cell_reynolds, "gas_void_floor_hits": g.eps_floor_hits}
 
     def check_finite(self, what: str) -> None:
         p = self.dem.p
@@ -129,7 +139,8 @@ class Run:
         ds.attrs.update(global_attrs(stage, sc.config_json(), d.time, d.steps, wallclock.perf_counter() - self.t0,
                                      contacts=int(d.contacts), gas_model=self.gas_model, dt_s=d.dt,
                                      density_kg_per_m3=p.density, substrate_top_m=sub, layer_top_m=layer_top_m,
-                                     young_modulus_used_Pa=self.law.young_Pa, neighbour_rebuilds=d.rebuilds, **extra))
+                                     young_modulus_used_Pa=self.law.young_Pa, neighbour_rebuilds=d.rebuilds,
+                                     particle_steps=self.particle_steps, **self.gas_attrs(), **extra))
         return ds
 
 

@@ -1,0 +1,105 @@
+"""The pack and layer stages: poured packing, reproducibility, checkpoints, fixed particles, CLI errors."""
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+
+from ..conftest import run_cli
+
+from slmflow.config import validate_powder_scene
+from slmflow.stages.powder import read_particles, run_layer, run_pack
+
+TINY = {"material": "Ti6Al4V", "domain": {"size_um": [240, 160, 400], "substrate_um": 60},
+        "pack": {"layer_um": 80, "seed": 4}, "roller": {"layer_um": 80, "speed_m_per_s": 0.3, "standby_length_um": 120}}
+
+
+@pytest.fixture(scope="module")
+def tiny_pack(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pack") / "pack.nc"
+    run_pack(validate_powder_scene(TINY), out, progress=False)
+    return out
+
+
+def test_poured_monodisperse_packing_fraction(tmp_path):
+    """Monodisperse spheres (d = 36 µm, low friction μ = 0.1, no rolling resistance) poured into an
+    8 d × 8 d box: bulk solid fraction between random loose and random close packing, 0.58–0.64."""
+    d = 36.0
+    sc = validate_powder_scene({
+        "material": "Ti6Al4V", "domain": {"size_um": [8 * d, 8 * d, 900], "substrate_um": 50},
+        "psd": {"kind": "monodisperse", "mean_diameter_um": d},
+        "contact": {"friction": 0.1, "rolling_friction": 0.0, "restitution": 0.5},
+        "pack": {"layer_um": 800, "fill_factor": 1.0, "seed": 3}})
+    ds = run_pack(sc, tmp_path / "pour.nc", progress=False)
+    assert int(ds.attrs["particles_inserted"]) == ds.sizes["particle"]     # nothing struck off
+    from slmflow.stages.powder import layer_packing
+    p, _ = read_particles(tmp_path / "pour.nc")
+    top = float((p.pos[:, 2] + p.rad).max())
+    phi = layer_packing(p, sc, 50e-6 + d * 1e-6, top - 2 * d * 1e-6)
+    print(f"poured monodisperse bulk packing fraction: {phi:.3f}")
+    assert 0.58 <= phi <= 0.64
+
+
+def test_pack_checkpoint_contents(tiny_pack):
+    ds = xr.open_dataset(tiny_pack)
+    for k in ("px", "py", "pz", "radius", "particle_id", "fixed", "packing_fraction"):
+        assert k in ds
+    a = ds.attrs
+    assert a["stage"] == "pack" and a["gas_model"] == "none"
+    assert 0.3 < float(a["layer_packing_fraction"]) < 0.7
+    sub, top = float(a["substrate_top_m"]), float(a["layer_top_m"])
+    assert np.all(ds.pz.values - ds.radius.values >= sub - 1e-7)             # nothing sinks into the substrate
+    assert np.all(ds.pz.values + ds.radius.values <= top + 2e-6)             # struck off at the layer top
+    assert np.all(np.sqrt(ds.vx ** 2 + ds.vy ** 2 + ds.vz ** 2) <= 5e-3)     # at rest (settle criterion)
+    assert ds.radius.max() * 2e6 <= 56.0 and ds.radius.min() * 2e6 >= 18.0
+    ds.close()
+
+
+def test_pack_is_reproducible_bit_for_bit(tiny_pack, tmp_path):
+    again = tmp_path / "again.nc"
+    run_pack(validate_powder_scene(TINY), again, progress=False)
+    a, b = xr.open_dataset(tiny_pack), xr.open_dataset(again)
+    for k in ("px", "py", "pz", "vx", "radius", "particle_id"):
+        assert np.array_equal(a[k].values, b[k].values)
+    a.close(), b.close()
+
+
+def test_layer_spreads_a_new_layer_over_fixed_particles(tiny_pack, tmp_path):
+    # the layer below as a replaced track would give it: every particle fixed
+    below = xr.open_dataset(tiny_pack).load()
+    below["fixed"][:] = 1
+    below.attrs["stage"] = "replace"
+    fixed_in = tmp_path / "replaced.nc"
+    below.to_netcdf(fixed_in)
+    ds = run_layer(validate_powder_scene(TINY), fixed_in, tmp_path / "layer.nc", progress=False)
+    p, _ = read_particles(tmp_path / "layer.nc")
+    old = np.isin(p.pid, below.particle_id.values)
+    assert old.sum() == below.sizes["particle"]                              # fixed particles all stay ...
+    order = np.argsort(p.pid[old])
+    assert np.array_equal(p.pos[old][order], np.stack([below.px, below.py, below.pz], axis=1)[np.argsort(below.particle_id.values)])  # ... unmoved
+    new = ~old
+    assert new.sum() > 10
+    z_below, top = float(ds.attrs["layer_bottom_m"]), float(ds.attrs["layer_top_m"])
+    assert top == pytest.approx(z_below + 80e-6)
+    assert np.all(p.pos[new, 2] + p.rad[new] <= top + 0.25 * 56e-6)          # nothing left above the roller gap
+    phi = float(ds.attrs["layer_packing_fraction"])
+    print(f"tiny spread layer packing fraction: {phi:.3f}")
+    assert 0.1 < phi < 0.7
+
+
+def test_cli_pack_bad_input_exits_2_and_keeps_files(tmp_path, tiny_pack):
+    bad = dict(TINY, psd={"kind": "lognormal", "mean_diameter_um": 80, "max_diameter_um": 56})
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(yaml.safe_dump(bad))
+    out = tmp_path / "pack.nc"
+    out.write_bytes(tiny_pack.read_bytes())
+    r = run_cli("pack", str(cfg), "--out", str(out))
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "psd" in r.stderr
+    assert out.read_bytes() == tiny_pack.read_bytes()
+    r = run_cli("layer", str(tmp_path / "bad.yaml"), "--in", str(tmp_path / "missing.nc"), "--out", str(tmp_path / "l.nc"))
+    assert r.returncode == 2
+    cfg.write_text(yaml.safe_dump(TINY))
+    r = run_cli("layer", str(cfg), "--in", str(tmp_path / "missing.nc"), "--out", str(tmp_path / "l.nc"))
+    assert r.returncode == 2 and "no such checkpoint" in r.stderr
+    assert not (tmp_path / "l.nc").exists()
