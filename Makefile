@@ -6,7 +6,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 STUDY  ?= config/studies/demo.yaml
 CORES  ?= 2
-export NUMBA_CACHE_DIR ?= $(CURDIR)/.venv/numba-cache
+# Numba's cache only notices edits to a function's own file, not to the kernels it inlines from other
+# modules; keying the cache by a hash of the sources makes a stale kernel impossible.
+SRC_HASH := $(shell cat $$(find src -name '*.py' | sort) 2>/dev/null | cksum | cut -d' ' -f1)
+export NUMBA_CACHE_DIR ?= $(CURDIR)/.venv/numba-cache/$(SRC_HASH)
 
 .PHONY: install demo test bench report clean
 
@@ -22,7 +25,7 @@ install: $(STAMP)
 demo: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/snakemake --profile workflow/profiles/default --cores $(CORES) --config study=$(STUDY)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/snakemake --profile workflow/profiles/default --cores 1 --config study=$(STUDY) --report results/$$($(BIN)/python -c "import sys; from slmflow.study import load_study; print(load_study(sys.argv[1]).name)" $(STUDY))/report.html
-	@$(BIN)/python -c "import sys; from slmflow.study import load_study; n = load_study(sys.argv[1]).name; print(f'\ndemo done:\n  table   results/{n}/tables/melt_pool.csv\n  figures results/{n}/figures/ and results/{n}/<case>/figures/\n  report  results/{n}/report.html')" $(STUDY)
+	@$(BIN)/python -c "import sys; from slmflow.study import load_study; n = load_study(sys.argv[1]).name; print(f'\ndemo done:\n  table   results/{n}/tables/melt_pool.csv (melt pools), results/{n}/tables/powder.csv (powder beds)\n  figures results/{n}/figures/, results/{n}/<case>/figures/, results/{n}/powder/figures/\n  report  results/{n}/report.html')" $(STUDY)
 
 test: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q

@@ -5,10 +5,17 @@
 (b) The thermal step on the paper's 180×100×55 grid: cell-updates/s, and the bandwidth it reaches
     (bytes the conduction kernel must move per cell × cell-updates/s) as a ratio to a Numba triad
     measured in the same run. Absolute times drift on shared machines; ratios are what to compare.
+(c) DEM: particle-steps/s on the demo pack scene and on a 10 000-particle bed, with the share of time in
+    neighbour search vs contacts; if a `liggghts` binary is on PATH (Debian package liggghts), the same
+    10 000-particle bed in it, side by side.
+(d) Powder: gas on vs off on the demo pack and layer scenes (packing fraction and run time), and the
+    spread-layer packing fraction over seeds (mean ± standard deviation) → benchmarks/out/powder_*.csv.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -127,6 +134,160 @@ def thermal_step_speed(bw: float) -> None:
           f"ratio to triad {bytes_per_cell * n / t_step / bw:.2f}")
 
 
+def _dem_split(dem, steps: int) -> dict:
+    """Run `steps` DEM steps and split the time into neighbour builds and the rest (forces + integration)."""
+    from slmflow.dem.neighbours import verlet_pairs
+    p = dem.p
+    verlet_pairs(p.pos, p.rad, p.fixed, dem.skin)
+    t_build = min(_timed(lambda: verlet_pairs(p.pos, p.rad, p.fixed, dem.skin)) for _ in range(3))
+    r0 = dem.rebuilds
+    t = time.perf_counter()
+    dem.run(steps)
+    wall = time.perf_counter() - t
+    builds = dem.rebuilds - r0
+    return {"particles": p.n, "steps": steps, "wall_s": wall, "particle_steps_per_s": p.n * steps / wall,
+            "rebuilds": builds, "neighbour_share": min(1.0, builds * t_build / wall), "contacts": dem.contacts}
+
+
+def dem_speed() -> None:
+    import tempfile
+
+    import pandas as pd
+    from slmflow.dem.contact import ContactLaw
+    from slmflow.dem.engine import DEM, Particles, stable_dt
+    from slmflow.dem.walls import box_planes
+    from slmflow.stages.powder import read_particles, run_pack
+    from slmflow.study import load_study
+
+    sc = load_study(ROOT / "config" / "studies" / "demo.yaml").powder
+    rho = 4420.0
+    law = ContactLaw(sc.contact.young_modulus_Pa, 0.34, sc.contact.restitution, sc.contact.friction, sc.contact.rolling_friction)
+    rows = []
+    # the demo pack stage as it runs in the pipeline (rain, settle, strike off, settle)
+    with tempfile.TemporaryDirectory() as tmp:
+        ds = run_pack(sc, Path(tmp) / "pack.nc", progress=False)
+        p, _ = read_particles(Path(tmp) / "pack.nc")
+    whole = float(ds.attrs["particle_steps"]) / float(ds.attrs["wall_time_s"])
+    print(f"  demo pack stage: {int(ds.attrs['particles_inserted'])} particles rained, {int(ds.attrs['steps'])} steps, "
+          f"{float(ds.attrs['wall_time_s']):.1f} s → {whole:.3e} particle-steps/s (whole stage, Python loop included)")
+    Lx, Ly, Lz = (v * 1e-6 for v in sc.domain.size_um)
+    sub = sc.domain.substrate_um * 1e-6
+    beds = [("demo pack (settled bed)", p, (0, 0, sub), (Lx, Ly, Lz))]
+    # a 10 000-particle bed: a simple cubic stack of near-equal spheres on a plate collapsing under gravity
+    d = 36e-6
+    n_side, n_layers = 25, 16
+    g = np.arange(n_side) * d + d / 2
+    pos = np.array([(x, y, d / 2 + k * d) for k in range(n_layers) for y in g for x in g])
+    rng = np.random.default_rng(1)
+    rad = d / 2 * rng.uniform(0.97, 1.0, len(pos))
+    beds.append(("10 000-particle bed", Particles.create(pos, rad, rho), (0, 0, 0), (n_side * d, n_side * d, 1.0)))
+    for label, pp, lo, hi in beds:
+        dem = DEM(pp, law, box_planes(lo, hi), dt=stable_dt(law, float(pp.rad.min()), rho, sc.contact.time_step_fraction))
+        peer_dt = dem.dt
+        dem.run(3000)                                   # into a contact-rich state
+        r = _dem_split(dem, 3000)
+        r["scene"] = label
+        rows.append(r)
+        print(f"  {label}: {r['particles']} particles, {r['contacts']} contacts, {r['particle_steps_per_s']:.3e} particle-steps/s, "
+              f"neighbour search {r['neighbour_share']:.0%} of the time ({r['rebuilds']} rebuilds in {r['steps']} steps)")
+    rows.append({"scene": "demo pack stage (whole)", "particle_steps_per_s": whole})
+    peer = shutil.which("liggghts") or shutil.which("lmp_liggghts")
+    if peer is None:
+        print("  peer (LIGGGHTS): not installed (Debian: apt install liggghts) — skipped")
+    else:
+        print(f"  peer (LIGGGHTS) at {peer}: {liggghts_speed(peer, rows[1], law, peer_dt, d, n_side, n_layers)}")
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(OUT / "dem_speed.csv", index=False, float_format="%.6g")
+
+
+def liggghts_speed(binary: str, ours: dict, law, dt: float, d: float, n_side: int, n_layers: int) -> str:
+    """The same 10 000-particle bed in LIGGGHTS: a simple cubic stack of spheres (diameter 0.985 d, the
+    mean of ours) on a plate in a box, Hertz with tangential history and CDT rolling friction, the same
+    E, ν, e, μ, μr and time step; 3000 steps to collapse into contact, then 3000 timed steps."""
+    import subprocess
+    import tempfile
+    side = n_side * d
+    script = f"""atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+region box block 0 {side} 0 {side} 0 {2 * n_layers * d} units box
+create_box 1 box
+lattice sc {d}
+region stack block 0 {side} 0 {side} 0 {n_layers * d} units box
+create_atoms 1 region stack
+set atom * diameter {0.985 * d} density 4420
+neighbor {0.2 * 0.97 * d / 2} bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype {law.young_Pa}
+fix m2 all property/global poissonsRatio peratomtype {law.poisson}
+fix m3 all property/global coefficientRestitution peratomtypepair 1 {law.restitution}
+fix m4 all property/global coefficientFriction peratomtypepair 1 {law.friction}
+fix m5 all property/global coefficientRollingFriction peratomtypepair 1 {law.rolling_friction}
+pair_style gran model hertz tangential history rolling_friction cdt
+pair_coeff * *
+timestep {dt}
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix zw all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 zplane 0.0
+fix xw1 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 xplane 0.0
+fix xw2 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 xplane {side}
+fix yw1 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 yplane 0.0
+fix yw2 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 yplane {side}
+fix integr all nve/sphere
+thermo 1000
+run 3000
+run 3000
+"""
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "in.bench").write_text(script)
+        r = subprocess.run([binary, "-in", "in.bench"], cwd=tmp, capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+        loop = [ln for ln in r.stdout.splitlines() if ln.startswith("Loop time")]
+        if r.returncode != 0 or len(loop) < 2:
+            return f"failed: {(r.stdout + r.stderr)[-400:]}"
+        words = loop[-1].split()
+        t_loop, n = float(words[3]), int(words[-6]) if words[-6].isdigit() else ours["particles"]
+    ps = ours["particles"] * 3000 / t_loop
+    return (f"{ps:.3e} particle-steps/s on 1 core; slmflow / LIGGGHTS = {ours['particle_steps_per_s'] / ps:.2f} "
+            f"(slmflow's contact loop is serial too, so this is per core)")
+
+
+def powder_gas_and_seeds() -> None:
+    """Gas on vs off on the demo powder scenes, and the spread-layer packing over seeds."""
+    import pandas as pd
+    import tempfile
+    from slmflow.stages.powder import run_layer, run_pack
+    from slmflow.study import load_study
+    sc = load_study(ROOT / "config" / "studies" / "demo.yaml").powder
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for gas in (False, True):
+            s = sc.model_copy(deep=True)
+            s.gas.enabled = gas
+            s.gas.cell_um = max(s.gas.cell_um, 3 * s.psd.max_d_um)
+            t = time.perf_counter()
+            a = run_pack(s, Path(tmp) / f"p{gas}.nc", progress=False)
+            t_pack = time.perf_counter() - t
+            t = time.perf_counter()
+            b = run_layer(s, Path(tmp) / f"p{gas}.nc", Path(tmp) / f"l{gas}.nc", progress=False)
+            t_layer = time.perf_counter() - t
+            rows.append({"gas": gas, "pack_packing": a.attrs["layer_packing_fraction"], "pack_wall_s": t_pack,
+                         "layer_packing": b.attrs["layer_packing_fraction"], "layer_wall_s": t_layer})
+            print(f"  gas {'on ' if gas else 'off'}: pack φ = {rows[-1]['pack_packing']:.3f} ({t_pack:.0f} s), "
+                  f"layer φ = {rows[-1]['layer_packing']:.3f} ({t_layer:.0f} s)", flush=True)
+        pd.DataFrame(rows).to_csv(OUT / "powder_gas_on_off.csv", index=False, float_format="%.6g")
+        phis = []
+        for seed in range(3):
+            s = sc.model_copy(deep=True)
+            s.pack.seed, s.roller.seed = 10 + seed, 20 + seed
+            run_pack(s, Path(tmp) / "p.nc", progress=False)
+            phis.append(float(run_layer(s, Path(tmp) / "p.nc", Path(tmp) / "l.nc", progress=False).attrs["layer_packing_fraction"]))
+        print(f"  spread-layer packing fraction over {len(phis)} seeds: {np.mean(phis):.3f} ± {np.std(phis, ddof=1):.3f} "
+              f"(values {', '.join(f'{v:.3f}' for v in phis)})")
+        pd.DataFrame({"seed": range(len(phis)), "layer_packing": phis}).to_csv(OUT / "powder_layer_seeds.csv", index=False)
+
+
 def main() -> None:
     import numba
     print(f"numba threads: {numba.get_num_threads()}")
@@ -134,6 +295,10 @@ def main() -> None:
     print(f"triad bandwidth: {bw / 1e9:.1f} GB/s")
     print("(b) thermal step on the paper's 180×100×55 grid")
     thermal_step_speed(bw)
+    print("(c) DEM speed")
+    dem_speed()
+    print("(d) powder: gas on/off, spread-layer packing over seeds")
+    powder_gas_and_seeds()
     print("(a) speed vs error: Eagar–Tsai grid ladder")
     speed_vs_error()
 
