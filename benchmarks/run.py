@@ -179,12 +179,12 @@ def dem_speed() -> None:
     g = np.arange(n_side) * d + d / 2
     pos = np.array([(x, y, d / 2 + k * d) for k in range(n_layers) for y in g for x in g])
     rng = np.random.default_rng(1)
-    rad = d / 2 * rng.uniform(0.97, 1.0, len(pos))
+    rad = d / 2 * rng.uniform(0.98, 1.0, len(pos))
     beds.append(("10 000-particle bed", Particles.create(pos, rad, rho), (0, 0, 0), (n_side * d, n_side * d, 1.0)))
     for label, pp, lo, hi in beds:
         dem = DEM(pp, law, box_planes(lo, hi), dt=stable_dt(law, float(pp.rad.min()), rho, sc.contact.time_step_fraction))
         peer_dt = dem.dt
-        dem.run(3000)                                   # into a contact-rich state
+        dem.run(20000)                                  # into a contact-rich state
         r = _dem_split(dem, 3000)
         r["scene"] = label
         rows.append(r)
@@ -201,9 +201,9 @@ def dem_speed() -> None:
 
 
 def liggghts_speed(binary: str, ours: dict, law, dt: float, d: float, n_side: int, n_layers: int) -> str:
-    """The same 10 000-particle bed in LIGGGHTS: a simple cubic stack of spheres (diameter 0.985 d, the
+    """The same 10 000-particle bed in LIGGGHTS: a simple cubic stack of spheres (diameter 0.99 d, the
     mean of ours) on a plate in a box, Hertz with tangential history and CDT rolling friction, the same
-    E, ν, e, μ, μr and time step; 3000 steps to collapse into contact, then 3000 timed steps."""
+    E, ν, e, μ, μr and time step; 20 000 steps to collapse into contact, then 3000 timed steps."""
     import subprocess
     import tempfile
     side = n_side * d
@@ -215,11 +215,11 @@ communicate single vel yes
 units si
 region box block 0 {side} 0 {side} 0 {2 * n_layers * d} units box
 create_box 1 box
-lattice sc {d}
-region stack block 0 {side} 0 {side} 0 {n_layers * d} units box
+lattice sc {d} origin 0.5 0.5 0.5
+region stack block 0 {side * 0.999} 0 {side * 0.999} 0 {(n_layers - 0.01) * d} units box
 create_atoms 1 region stack
-set atom * diameter {0.985 * d} density 4420
-neighbor {0.2 * 0.97 * d / 2} bin
+set atom * diameter {0.99 * d} density 4420
+neighbor {0.2 * 0.98 * d / 2} bin
 neigh_modify delay 0
 fix m1 all property/global youngsModulus peratomtype {law.young_Pa}
 fix m2 all property/global poissonsRatio peratomtype {law.poisson}
@@ -237,7 +237,7 @@ fix yw1 all wall/gran model hertz tangential history rolling_friction cdt primit
 fix yw2 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 yplane {side}
 fix integr all nve/sphere
 thermo 1000
-run 3000
+run 20000
 run 3000
 """
     with tempfile.TemporaryDirectory() as tmp:

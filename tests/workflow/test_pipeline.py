@@ -24,6 +24,9 @@ def test_dry_run_default_and_paper_studies(tmp_path):
                       "--config", f"study={ROOT / study}")
         assert r.returncode == 0, r.stderr + r.stdout
         assert "melt" in r.stdout
+        if "demo" in study:   # the demo's powder section adds pack → layer01, their figures and the table
+            for rule in ("pack", "layer", "bed_figure", "powder_table"):
+                assert f"rule {rule}:" in r.stdout or f"\n{rule} " in r.stdout, rule
 
 
 def test_lint_clean():

@@ -3,8 +3,10 @@
 The gas lives on a coarse staggered (MAC) grid over the DEM box, cells ≥ 3 particle diameters. Per
 coupling interval (the paper's solution procedure, steps 2–4):
 
-1. void fraction ε of each gas cell from the particle volumes, each particle assigned to the cell that
-   holds its centre (the distribution function D of Eq. 4 as the "centre" kernel); ε ≥ EPS_MIN;
+1. void fraction ε of each gas cell from the particle volumes spread over the 8 nearest cell centres
+   by cloud-in-cell weights (the distribution function D of Eq. 4); ε ≥ EPS_MIN. A centre kernel
+   (each particle in the cell holding its centre) makes ε jump when a particle crosses a face, and the
+   ∂ε/∂t of those jumps drove gas jets of m/s in a dense feed box; CIC keeps ε continuous in time;
 2. drag on each particle from the gas velocity at its centre (Hill–Koch, drag.py) plus buoyancy; the
    DEM then takes these as its external force for every DEM step of the interval, with the drag
    re-evaluated from the particle's current velocity each step;
@@ -44,27 +46,52 @@ COUPLE_EVERY = 50
 
 
 @njit(cache=True)
-def _bin_particles(pos, rad, fixed_ok, lo, h, n, vol_cell, cell_of, eps):
-    nx, ny, nz = n[0], n[1], n[2]
-    eps[:] = 1.0
+def _cic(pos, lo, h, n, cells, w):
+    """Cloud-in-cell weights of each particle on the 8 nearest cell centres (folded at the walls)."""
     for i in range(pos.shape[0]):
-        ix = min(max(int((pos[i, 0] - lo[0]) / h[0]), 0), nx - 1)
-        iy = min(max(int((pos[i, 1] - lo[1]) / h[1]), 0), ny - 1)
-        iz = min(max(int((pos[i, 2] - lo[2]) / h[2]), 0), nz - 1)
-        c = (iz * ny + iy) * nx + ix
-        cell_of[i] = c
-        eps[c] -= 4.0 / 3.0 * math.pi * rad[i] ** 3 / vol_cell
+        idx = np.empty((3, 2), np.int64)
+        wt = np.empty((3, 2))
+        for a in range(3):
+            sa = (pos[i, a] - lo[a]) / h[a] - 0.5
+            i0 = int(np.floor(sa))
+            t = sa - i0
+            j0 = min(max(i0, 0), n[a] - 1)
+            j1 = min(max(i0 + 1, 0), n[a] - 1)
+            idx[a, 0], idx[a, 1] = j0, j1
+            wt[a, 0], wt[a, 1] = 1.0 - t, t
+            if sa < 0.0 or sa > n[a] - 1:
+                wt[a, 0], wt[a, 1] = 1.0, 0.0
+                idx[a, 0] = j0 if sa < 0.0 else n[a] - 1
+        k = 0
+        for cz in range(2):
+            for cy in range(2):
+                for cx in range(2):
+                    cells[i, k] = (idx[2, cz] * n[1] + idx[1, cy]) * n[0] + idx[0, cx]
+                    w[i, k] = wt[2, cz] * wt[1, cy] * wt[0, cx]
+                    k += 1
 
 
 @njit(cache=True)
-def _particle_forces(pos, vel, rad, cell_of, eps, ux, uy, uz, lo, h, n, nu, rho, g, ext, coef):
-    """Drag (Hill–Koch) + buoyancy on each particle into ext; coef[i] = V_p β/ε [kg/s]."""
+def _void(rad, cells, w, vol_cell, eps):
+    eps[:] = 1.0
+    for i in range(rad.size):
+        v = 4.0 / 3.0 * math.pi * rad[i] ** 3 / vol_cell
+        for k in range(8):
+            eps[cells[i, k]] -= w[i, k] * v
+
+
+@njit(cache=True)
+def _particle_forces(pos, vel, rad, cells, w, eps, ux, uy, uz, lo, h, n, nu, rho, g, ext, coef):
+    """Drag (Hill–Koch) + buoyancy on each particle into ext; coef[i] = V_p β/ε [kg/s]. The particle sees
+    the CIC-interpolated ε and the gas velocity interpolated linearly from the faces of its cell."""
     nx, ny, nz = n[0], n[1], n[2]
     for i in range(pos.shape[0]):
-        c = cell_of[i]
-        ix = c % nx
-        iy = (c // nx) % ny
-        iz = c // (nx * ny)
+        ep = 0.0
+        for k in range(8):
+            ep += w[i, k] * eps[cells[i, k]]
+        ix = min(max(int((pos[i, 0] - lo[0]) / h[0]), 0), nx - 1)
+        iy = min(max(int((pos[i, 1] - lo[1]) / h[1]), 0), ny - 1)
+        iz = min(max(int((pos[i, 2] - lo[2]) / h[2]), 0), nz - 1)
         tx = min(max((pos[i, 0] - lo[0]) / h[0] - ix, 0.0), 1.0)
         ty = min(max((pos[i, 1] - lo[1]) / h[1] - iy, 0.0), 1.0)
         tz = min(max((pos[i, 2] - lo[2]) / h[2] - iz, 0.0), 1.0)
@@ -75,7 +102,7 @@ def _particle_forces(pos, vel, rad, cell_of, eps, ux, uy, uz, lo, h, n, nu, rho,
         r1 = uf1 - vel[i, 1]
         r2 = uf2 - vel[i, 2]
         ur = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-        C = drag_coefficient(eps[c], 2.0 * rad[i], ur, nu, rho)
+        C = drag_coefficient(ep, 2.0 * rad[i], ur, nu, rho)
         coef[i] = C
         vb = -rho * 4.0 / 3.0 * math.pi * rad[i] ** 3
         ext[i, 0] = C * r0 + vb * g[0]
@@ -208,40 +235,39 @@ class GasCoupling:
         self.counter += 1
         self._forces(p.pos, p.vel, p.rad, dem.ext)
 
-    def _void(self, pos, rad):
-        cell_of = np.empty(rad.size, np.int64)
+    def _weights(self, pos, rad):
+        cells = np.empty((rad.size, 8), np.int64)
+        w = np.empty((rad.size, 8))
+        _cic(pos, self.lo, self.h, self.n, cells, w)
         eps = np.empty(int(np.prod(self.n)))
-        _bin_particles(pos, rad, True, self.lo, self.h, self.n, self.vol, cell_of, eps)
+        _void(rad, cells, w, self.vol, eps)
         low = eps < EPS_MIN
         if low.any():
             self.eps_floor_hits += int(low.sum())
             eps[low] = EPS_MIN
-        return cell_of, eps
+        return cells, w, eps
 
     def _forces(self, pos, vel, rad, ext):
-        coef = np.empty(rad.size)
         if ext.shape[0] != rad.size:
             raise ValueError("external-force array does not match the particles")
-        _particle_forces(pos, vel, rad, self._cell_of if self._cell_of.size == rad.size else self._void(pos, rad)[0],
-                         self._eps_flat, self.ux, self.uy, self.uz, self.lo, self.h, self.n, self.nu, self.rho, self.g,
-                         ext, coef)
-        return coef
-
-    _cell_of = np.empty(0, np.int64)
+        cells, w, _ = self._weights(pos, rad)     # weights follow the particles; ε is the gas step's
+        _particle_forces(pos, vel, rad, cells, w, self._eps_flat, self.ux, self.uy, self.uz, self.lo, self.h,
+                         self.n, self.nu, self.rho, self.g, ext, np.empty(rad.size))
 
     def update(self, pos, vel, rad, dt: float) -> None:
         """One gas step of length dt with the particles' current positions and velocities."""
-        cell_of, eps = self._void(pos, rad)
+        cells, w, eps = self._weights(pos, rad)
         eps_old = self._eps_flat
-        self._cell_of, self._eps_flat = cell_of, eps
+        self._eps_flat = eps
         self.eps = eps.reshape(self.shape)
         N = eps.size
         ext = np.zeros((rad.size, 3))
         coef = np.zeros(rad.size)
-        _particle_forces(pos, vel, rad, cell_of, eps, self.ux, self.uy, self.uz, self.lo, self.h, self.n,
+        _particle_forces(pos, vel, rad, cells, w, eps, self.ux, self.uy, self.uz, self.lo, self.h, self.n,
                          self.nu, self.rho, self.g, ext, coef)
-        K = np.bincount(cell_of, weights=coef, minlength=N) / self.vol             # [kg/m³/s]
-        KV = [np.bincount(cell_of, weights=coef * vel[:, a], minlength=N) / self.vol for a in range(3)]
+        cw = (w * coef[:, None]).ravel()
+        K = np.bincount(cells.ravel(), weights=cw, minlength=N) / self.vol                 # [kg/m³/s]
+        KV = [np.bincount(cells.ravel(), weights=cw * np.repeat(vel[:, a], 8), minlength=N) / self.vol for a in range(3)]
         rho, mu = self.rho, self.mu
         p = self.p.ravel()
         Ls, Gs, Ds, As = (self.Lx, self.Ly, self.Lz), (self.Gx, self.Gy, self.Gz), (self.Dx, self.Dy, self.Dz), (self.Ax, self.Ay, self.Az)
