@@ -22,7 +22,8 @@ coupling interval (the paper's solution procedure, steps 2–4):
    The convective term ∇·(ερuu) is left out: the gas-cell Reynolds number of these scenes is ≪ 1
    (each run records the largest it reached in ``gas_max_cell_reynolds``).
 
-Walls are no-slip and closed. For verification a test may open the box: a superficial inflow at the
+Walls are no-slip and closed. The gas fills the DEM box up to its height Lz: a particle above it (freshly
+rained powder) moves in vacuum until it falls in. For verification a test may open the box: a superficial inflow at the
 bottom and p' = 0 at the top. The linear systems are small (≤ a few thousand cells) and solved with
 scipy's sparse direct solver.
 """
@@ -49,6 +50,15 @@ COUPLE_EVERY = 50
 def _cic(pos, lo, h, n, cells, w):
     """Cloud-in-cell weights of each particle on the 8 nearest cell centres (folded at the walls)."""
     for i in range(pos.shape[0]):
+        outside = False
+        for a in range(3):
+            if pos[i, a] < lo[a] or pos[i, a] > lo[a] + n[a] * h[a]:
+                outside = True
+        if outside:  # above (or beside) the gas box: the particle neither feels nor displaces gas
+            for k in range(8):
+                cells[i, k] = 0
+                w[i, k] = 0.0
+            continue
         idx = np.empty((3, 2), np.int64)
         wt = np.empty((3, 2))
         for a in range(3):
@@ -87,8 +97,16 @@ def _particle_forces(pos, vel, rad, cells, w, eps, ux, uy, uz, lo, h, n, nu, rho
     nx, ny, nz = n[0], n[1], n[2]
     for i in range(pos.shape[0]):
         ep = 0.0
+        wsum = 0.0
         for k in range(8):
             ep += w[i, k] * eps[cells[i, k]]
+            wsum += w[i, k]
+        if wsum == 0.0:  # outside the gas box (see _cic)
+            coef[i] = 0.0
+            ext[i, 0] = 0.0
+            ext[i, 1] = 0.0
+            ext[i, 2] = 0.0
+            continue
         ix = min(max(int((pos[i, 0] - lo[0]) / h[0]), 0), nx - 1)
         iy = min(max(int((pos[i, 1] - lo[1]) / h[1]), 0), ny - 1)
         iz = min(max(int((pos[i, 2] - lo[2]) / h[2]), 0), nz - 1)
