@@ -257,6 +257,7 @@ def powder_gas_and_seeds() -> None:
     """Gas on vs off on the demo powder scenes, and the spread-layer packing over seeds."""
     import pandas as pd
     import tempfile
+    from slmflow.errors import NumericalError
     from slmflow.stages.powder import run_layer, run_pack
     from slmflow.study import load_study
     sc = load_study(ROOT / "config" / "studies" / "demo.yaml").powder
@@ -270,10 +271,17 @@ def powder_gas_and_seeds() -> None:
             a = run_pack(s, Path(tmp) / f"p{gas}.nc", progress=False)
             t_pack = time.perf_counter() - t
             t = time.perf_counter()
-            b = run_layer(s, Path(tmp) / f"p{gas}.nc", Path(tmp) / f"l{gas}.nc", progress=False)
+            try:
+                b = run_layer(s, Path(tmp) / f"p{gas}.nc", Path(tmp) / f"l{gas}.nc", progress=False)
+                layer_phi, gas_re = b.attrs["layer_packing_fraction"], b.attrs.get("gas_max_cell_reynolds", 0.0)
+            except NumericalError as exc:
+                print(f"  gas {gas}: layer failed: {exc}")
+                layer_phi, gas_re = float("nan"), float("nan")
             t_layer = time.perf_counter() - t
             rows.append({"gas": gas, "pack_packing": a.attrs["layer_packing_fraction"], "pack_wall_s": t_pack,
-                         "layer_packing": b.attrs["layer_packing_fraction"], "layer_wall_s": t_layer})
+                         "layer_packing": layer_phi, "layer_wall_s": t_layer,
+                         "pack_gas_max_cell_reynolds": a.attrs.get("gas_max_cell_reynolds", 0.0),
+                         "layer_gas_max_cell_reynolds": gas_re})
             print(f"  gas {'on ' if gas else 'off'}: pack φ = {rows[-1]['pack_packing']:.3f} ({t_pack:.0f} s), "
                   f"layer φ = {rows[-1]['layer_packing']:.3f} ({t_layer:.0f} s)", flush=True)
         pd.DataFrame(rows).to_csv(OUT / "powder_gas_on_off.csv", index=False, float_format="%.6g")

@@ -23,7 +23,7 @@ sweep:
 # Not yet coupled to the melt cases above (that is the powder-melting issue); shown as its own figures/table.
 powder:
   material: Ti6Al4V
-  domain: {size_um: [400, 200, 400], substrate_um: 80}
+  domain: {size_um: [400, 200, 800], substrate_um: 80}
   pack: {layer_um: 100, seed: 1}
   roller: {layer_um: 100, speed_m_per_s: 0.2, standby_length_um: 150, seed: 2}
   gas: {enabled: false}        # see README: the gas changes packing by < ... and costs ...

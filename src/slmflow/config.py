@@ -354,6 +354,9 @@ class PowderScene(BaseModel):
             raise ValueError(f"pack.layer_um = {self.pack.layer_um}: substrate + layer must be < Lz = {Lz}")
         if self.psd.max_d_um >= min(Ly, self.pack.layer_um * 4):
             raise ValueError(f"psd: largest diameter {self.psd.max_d_um} µm does not fit the box width / layer")
+        if self.domain.size_um[2] < self.domain.substrate_um + self.pack.layer_um + self.roller.layer_um + 2 * self.psd.max_d_um:
+            raise ValueError(f"domain.size_um[z] = {Lz}: leave room for the new layer and the standby heap above the bed "
+                             f"(≥ substrate + pack.layer_um + roller.layer_um + 2 largest diameters)")
         if self.roller.length_um < Ly:
             raise ValueError(f"roller.length_um = {self.roller.length_um}: must cover the bed width Ly = {Ly}")
         if self.gas.enabled and self.gas.cell_um < 3 * self.psd.max_d_um:

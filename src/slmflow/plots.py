@@ -105,7 +105,7 @@ def powder_bed(bed_nc: str | Path, out: str | Path) -> None:
     disks(axes[1], p.pos[band, 0] * um, p.pos[band, 2] * um, p.rad[band] * um, d[band])
     axes[1].axhline(sub, color="k", lw=1)
     axes[1].axhline(top, color="tab:red", lw=0.8, ls="--", label="layer top")
-    axes[1].set(title=f"side section |y − {y_mid:.0f}| < r̄", xlabel="x [µm]", ylabel="z [µm]")
+    axes[1].set(title=f"side section |y − {y_mid * um:.0f} µm| < r̄", xlabel="x [µm]", ylabel="z [µm]")
     axes[1].legend(loc="upper right", fontsize=7)
     for ax in axes[:2]:
         ax.set_aspect("equal")

@@ -87,3 +87,22 @@ def test_fixed_bed_pressure_drop(U):
     assert dpdz == pytest.approx(expect, rel=0.01)
     ergun = 150 * mu * (1 - e) ** 2 * U / (e ** 3 * d ** 2) + 1.75 * rf * (1 - e) * U ** 2 / (e ** 3 * d)
     assert abs(dpdz / ergun - 1) < 0.2
+
+
+def test_particles_leaving_or_entering_drive_no_gas_flow():
+    """The overflow drain deletes particles and rain enters the gas box from above: ε changes, but only
+    particle motion may act as a volume source (∂ε/∂t), so resting particles leave the gas at rest."""
+    rng = np.random.default_rng(2)
+    cell = 150e-6
+    box = np.array([3 * cell, 2 * cell, 2 * cell])
+    gas = GasCoupling(GAS, (0, 0, 0), box, cell, couple_every=1)
+    pos = rng.uniform(20e-6, box - 20e-6, size=(200, 3))
+    rad = np.full(200, 15e-6)
+    pid = np.arange(200)
+    vel = np.zeros_like(pos)
+    gas.update(pos, vel, rad, 1e-5, pid=pid)
+    keep = pos[:, 0] < 1.5 * cell                     # drain half of them ...
+    above = pos[:20] + [0, 0, 2 * cell]               # ... and add 20 from above the box
+    gas.update(np.vstack([pos[keep], above]), np.zeros((keep.sum() + 20, 3)), np.concatenate([rad[keep], rad[:20]]),
+               1e-5, pid=np.concatenate([pid[keep], 1000 + np.arange(20)]))
+    assert max(np.abs(u).max() for u in (gas.ux, gas.uy, gas.uz)) < 1e-12

@@ -26,7 +26,7 @@ def test_poured_monodisperse_packing_fraction(tmp_path):
     8 d × 8 d box: bulk solid fraction between random loose and random close packing, 0.58–0.64."""
     d = 36.0
     sc = validate_powder_scene({
-        "material": "Ti6Al4V", "domain": {"size_um": [8 * d, 8 * d, 900], "substrate_um": 50},
+        "material": "Ti6Al4V", "domain": {"size_um": [8 * d, 8 * d, 1100], "substrate_um": 50},
         "psd": {"kind": "monodisperse", "mean_diameter_um": d},
         "contact": {"friction": 0.1, "rolling_friction": 0.0, "restitution": 0.5},
         "pack": {"layer_um": 800, "fill_factor": 1.0, "seed": 3}})

@@ -249,11 +249,11 @@ class GasCoupling:
         """Before a DEM step: every `every` steps advance the gas; every step update the particle force."""
         p = dem.p
         if self.counter % self.every == 0:
-            self.update(p.pos, p.vel, p.rad, self.every * dem.dt)
+            self.update(p.pos, p.vel, p.rad, self.every * dem.dt, pid=p.pid)
         self.counter += 1
         self._forces(p.pos, p.vel, p.rad, dem.ext)
 
-    def _weights(self, pos, rad):
+    def _weights(self, pos, rad, count_floor: bool = True):
         cells = np.empty((rad.size, 8), np.int64)
         w = np.empty((rad.size, 8))
         _cic(pos, self.lo, self.h, self.n, cells, w)
@@ -261,7 +261,8 @@ class GasCoupling:
         _void(rad, cells, w, self.vol, eps)
         low = eps < EPS_MIN
         if low.any():
-            self.eps_floor_hits += int(low.sum())
+            if count_floor:
+                self.eps_floor_hits += int(low.sum())
             eps[low] = EPS_MIN
         return cells, w, eps
 
@@ -272,10 +273,34 @@ class GasCoupling:
         _particle_forces(pos, vel, rad, cells, w, self._eps_flat, self.ux, self.uy, self.uz, self.lo, self.h,
                          self.n, self.nu, self.rho, self.g, ext, np.empty(rad.size))
 
-    def update(self, pos, vel, rad, dt: float) -> None:
-        """One gas step of length dt with the particles' current positions and velocities."""
+    def _eps_before(self, pos, rad, pid):
+        """ε of the current particles at their positions of the previous gas step, for ∂ε/∂t. Particles
+        that were not there (inserted, or outside the gas box then or now) count at their current
+        position: a particle appearing or vanishing (overflow drain) changes ε but drives no flow."""
+        prev = self._prev
+        old_pos = pos.copy()
+        if prev is not None and pid is not None:
+            ppid, ppos = prev
+            order = np.argsort(ppid)
+            loc = np.clip(np.searchsorted(ppid[order], pid), 0, max(ppid.size - 1, 0))
+            hit = ppid.size > 0
+            if hit:
+                found = ppid[order][loc] == pid
+                cand = ppos[order][loc]
+                inside = lambda q: np.all((q >= self.lo) & (q <= self.lo + self.n * self.h), axis=1)  # noqa: E731
+                use = found & inside(cand) & inside(pos)
+                old_pos[use] = cand[use]
+        _, _, e = self._weights(old_pos, rad, count_floor=False)
+        return e
+
+    _prev = None
+
+    def update(self, pos, vel, rad, dt: float, pid=None) -> None:
+        """One gas step of length dt with the particles' current positions and velocities (pid: their ids,
+        to take ∂ε/∂t from particle motion only)."""
         cells, w, eps = self._weights(pos, rad)
-        eps_old = self._eps_flat
+        eps_old = self._eps_before(pos, rad, pid) if pid is not None else self._eps_flat
+        self._prev = (np.asarray(pid).copy(), pos.copy()) if pid is not None else None
         self._eps_flat = eps
         self.eps = eps.reshape(self.shape)
         N = eps.size

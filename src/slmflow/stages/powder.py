@@ -237,11 +237,19 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
     dem.roller = roller.as_array()
     removed = [0]
 
+    escaped = [0]
+
     def drain(sys_):
-        if sys_.steps % DRAIN_EVERY == 0:  # overflow: powder past the container wall at x = Lx leaves
-            gone = sys_.p.pos[:, 0] > Lx + sys_.p.rad
+        if sys_.steps % DRAIN_EVERY == 0:
+            # overflow: powder past the container wall at x = Lx leaves; powder thrown above the box
+            # height Lz (off the top of the rolling roller, whose surface moves at up to twice its
+            # speed) leaves too, instead of raining back for tens of milliseconds
+            over = sys_.p.pos[:, 0] > Lx + sys_.p.rad
+            up = sys_.p.pos[:, 2] - sys_.p.rad > Lz
+            gone = over | up
             if gone.any():
-                removed[0] += int(gone.sum())
+                removed[0] += int(over.sum())
+                escaped[0] += int((up & ~over).sum())
                 sys_.set_particles(sys_.p.subset(~gone))
 
     def move_roller_and_drain(sys_):
@@ -269,7 +277,8 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
     dem.set_particles(dem.p.subset(~gone))
     phi = layer_packing(dem.p, scene, z_below, z_gap)
     ds = run.dataset("layer", z_gap, {"layer_packing_fraction": phi, "standby_particles": heap.n,
-                                      "overflow_particles": removed[0], "input_checkpoint": str(inp),
+                                      "overflow_particles": removed[0], "escaped_top_particles": escaped[0],
+                                      "input_checkpoint": str(inp),
                                       "layer_bottom_m": z_below})
     write_checkpoint(ds, out)
     log.info("layer: %d particles, new-layer packing fraction %.3f, %d pushed over the end → %s",
