@@ -139,7 +139,9 @@ def compute_forces(pos, vel, omg, rad, mass, inertia, fixed, pi, pj, hist, plane
                     # roller surface velocity at the contact: (vx, 0, 0) + ω_y ŷ × (R · (−n))
                     wvx = roller[5] + roller[6] * (-nz * roller[2])
                     wvz = -roller[6] * (-nx * roller[2])
-            if delta <= 0.0 or delta > ri:
+            # a plane acts on the side its normal points to (a centre behind it is not in contact); the
+            # roller acts at any overlap: a particle it has jammed must be pushed out, not let inside it
+            if delta <= 0.0 or (w < nw and delta > ri):
                 hist_w[i, w, 0] = 0.0
                 hist_w[i, w, 1] = 0.0
                 hist_w[i, w, 2] = 0.0
