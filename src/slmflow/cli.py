@@ -119,6 +119,12 @@ def _cmd_schema(a):
         sys.stdout.write(text)
 
 
+def _output_args(s: argparse.ArgumentParser) -> None:
+    """--out and --no-progress, shared by the stage commands."""
+    s.add_argument("--out", required=True, help="output netCDF checkpoint")
+    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="slmflow", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
@@ -133,9 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "numerics.checkpoint_every_us, the final state and a diagnostics time series to OUT; "
                        "resumes from OUT's .restart.nc when one with the same config exists.")
     s.add_argument("config", help="scene YAML (see config/README.md)")
-    s.add_argument("--out", required=True, help="output netCDF checkpoint")
     s.add_argument("--in", dest="start", help="start from the state_T field of this checkpoint")
-    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    _output_args(s)
     s.set_defaults(func=_cmd_melt)
 
     s = sub.add_parser("pack", help="stage pack: settle a powder layer on the substrate (DEM)", description=
@@ -143,8 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "equilibrium (config settle), strike it off at pack.layer_um and settle again. Writes the "
                        "particles, contacts and the packing-fraction profile to OUT (netCDF, 'particle' dimension).")
     s.add_argument("config", help="powder scene YAML, or a study file with a 'powder:' section (see config/README.md)")
-    s.add_argument("--out", required=True, help="output netCDF checkpoint")
-    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    _output_args(s)
     s.set_defaults(func=_cmd_pack)
 
     s = sub.add_parser("layer", help="stage layer: a roller spreads a new powder layer (DEM)", description=
@@ -154,8 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "past x = Lx, settle, and write the bed to OUT.")
     s.add_argument("config", help="powder scene YAML, or a study file with a 'powder:' section")
     s.add_argument("--in", dest="input", required=True, help="checkpoint of the layer below (pack, layer or replace stage)")
-    s.add_argument("--out", required=True, help="output netCDF checkpoint")
-    s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    _output_args(s)
     s.set_defaults(func=_cmd_layer)
 
     s = sub.add_parser("metrics", help="quasi-steady melt-pool size and energy balance of a melt checkpoint")

@@ -189,14 +189,19 @@ def format_validation_error(exc: ValidationError, prefix: str = "") -> str:
     return f"{prefix}{loc} = {val!r}: {msg}"
 
 
-def validate_scene(data: dict[str, Any], source: str = "config") -> Scene:
-    """Validate a scene mapping; InputError with one line when bad."""
+def _validate(model: type[BaseModel], data: Any, source: str, sections: str):
+    """model.model_validate(data), or InputError with one line naming the key, value and what is allowed."""
     if not isinstance(data, dict):
-        raise InputError(f"{source}: expected a mapping of sections (domain, laser, scan, …), got {type(data).__name__}")
+        raise InputError(f"{source}: expected a mapping of sections ({sections}, …), got {type(data).__name__}")
     try:
-        return Scene.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
         raise InputError(format_validation_error(exc, f"{source}: ")) from None
+
+
+def validate_scene(data: dict[str, Any], source: str = "config") -> Scene:
+    """Validate a scene mapping; InputError with one line when bad."""
+    return _validate(Scene, data, source, "domain, laser, scan")
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -370,12 +375,7 @@ class PowderScene(BaseModel):
 
 def validate_powder_scene(data: dict[str, Any], source: str = "config") -> PowderScene:
     """Validate a powder-scene mapping; InputError with one line when bad."""
-    if not isinstance(data, dict):
-        raise InputError(f"{source}: expected a mapping of sections (domain, psd, contact, …), got {type(data).__name__}")
-    try:
-        return PowderScene.model_validate(data)
-    except ValidationError as exc:
-        raise InputError(format_validation_error(exc, f"{source}: ")) from None
+    return _validate(PowderScene, data, source, "domain, psd, contact")
 
 
 def load_powder_scene(path: str | Path) -> PowderScene:

@@ -49,7 +49,9 @@ def test_recoil_pressure_validation_table(T, p):
 def test_gamma2_four_cell_rule_and_eq13():
     dx = 4e-6
     g2 = gamma2(dx)
-    assert 1 - math.exp(-g2 * 4 * dx) == pytest.approx(0.99)
+    # 99 % absorbed within 4 cells: γ2 = ln(100) / (4 Δx) = 4.60517 / 16 µm, worked by hand (pins the rule's
+    # constants and the 1/m unit; the old check restated the formula and could not fail)
+    assert g2 == pytest.approx(2.87823e5, rel=1e-5)
     g = TI.attenuation([300.0, 0.5 * (1923 + 3133), 5000.0], dx)
     assert g[0] == pytest.approx(1.44e4, rel=1e-9)
     assert g[1] == pytest.approx(0.5 * (1.44e4 + g2))

@@ -253,10 +253,14 @@ class GasCoupling:
         self.counter += 1
         self._forces(p.pos, p.vel, p.rad, dem.ext)
 
-    def _weights(self, pos, rad, count_floor: bool = True):
-        cells = np.empty((rad.size, 8), np.int64)
-        w = np.empty((rad.size, 8))
+    def _cic_weights(self, pos):
+        cells = np.empty((pos.shape[0], 8), np.int64)
+        w = np.empty((pos.shape[0], 8))
         _cic(pos, self.lo, self.h, self.n, cells, w)
+        return cells, w
+
+    def _weights(self, pos, rad, count_floor: bool = True):
+        cells, w = self._cic_weights(pos)
         eps = np.empty(int(np.prod(self.n)))
         _void(rad, cells, w, self.vol, eps)
         low = eps < EPS_MIN
@@ -269,7 +273,7 @@ class GasCoupling:
     def _forces(self, pos, vel, rad, ext):
         if ext.shape[0] != rad.size:
             raise ValueError("external-force array does not match the particles")
-        cells, w, _ = self._weights(pos, rad)     # weights follow the particles; ε is the gas step's
+        cells, w = self._cic_weights(pos)        # weights follow the particles; ε is the gas step's
         _particle_forces(pos, vel, rad, cells, w, self._eps_flat, self.ux, self.uy, self.uz, self.lo, self.h,
                          self.n, self.nu, self.rho, self.g, ext, np.empty(rad.size))
 

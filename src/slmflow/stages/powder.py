@@ -28,6 +28,11 @@ from ..materials import load_material
 
 log = logging.getLogger("slmflow.powder")
 
+#: Slab thickness of the packing-fraction profile, in mean particle diameters.
+PROFILE_SLAB_DIAMETERS = 0.25
+#: Voxel size of the layer packing-fraction count, in smallest particle diameters (≲ d/10 keeps the
+#: voxel error well below 1 %, tested in tests/dem/test_neighbours_psd.py).
+PACKING_VOXEL_DIAMETERS = 0.1
 #: Steps between removals of overflow particles in the layer stage (a cheap O(N) check).
 DRAIN_EVERY = 200
 PARTICLE_VARS = ("px", "py", "pz", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "particle_id", "fixed")
@@ -117,7 +122,7 @@ class Run:
         d, sc = self.dem, self.scene
         p = d.p
         sub = sc.domain.substrate_um * UM
-        dz = 0.25 * sc.psd.mean_diameter_um * UM
+        dz = PROFILE_SLAB_DIAMETERS * sc.psd.mean_diameter_um * UM
         edges = np.arange(sub, max(layer_top_m, float((p.pos[:, 2] + p.rad).max()) if p.n else sub) + dz, dz)
         Lx, Ly = (L * UM for L in sc.domain.size_um[:2])
         prof = bed.slab_profile(p.pos[:, 2].copy(), p.rad, edges) / (Lx * Ly * dz)
@@ -149,7 +154,7 @@ def layer_packing(p: Particles, scene: PowderScene, z_lo: float, z_hi: float) ->
     dmax = scene.psd.max_d_um * UM
     Lx, Ly = (L * UM for L in scene.domain.size_um[:2])
     return bed.packing_in_box(p.pos, p.rad, (dmax, dmax, z_lo), (Lx - dmax, Ly - dmax, z_hi),
-                              scene.psd.min_d_um * UM / 10)
+                              PACKING_VOXEL_DIAMETERS * scene.psd.min_d_um * UM)
 
 
 def run_pack(scene: PowderScene, out: str | Path, progress: bool | None = None) -> xr.Dataset:
