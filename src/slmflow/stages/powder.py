@@ -35,6 +35,8 @@ PROFILE_SLAB_DIAMETERS = 0.25
 PACKING_VOXEL_DIAMETERS = 0.1
 #: Steps between removals of overflow particles in the layer stage (a cheap O(N) check).
 DRAIN_EVERY = 200
+#: A spread layer packed below this is reported as too thin (spread layers pack at ~0.4–0.55).
+THIN_LAYER_PACKING = 0.2
 PARTICLE_VARS = ("px", "py", "pz", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "particle_id", "fixed")
 
 
@@ -215,34 +217,22 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
     L_heap = rs.standby_length_um * UM
     vol = rs.dose_factor * bed.NOMINAL_PACKING * Lx * Ly * rs.layer_um * UM
     radii = bed.draw_radii(scene, rng, vol)
-    pos = bed.insertion_positions(radii, (0.0, 0.0), (L_heap, Ly), z_below, rng)
+    # rained from above the highest particle below (a layer spread up to the working plane can stand a
+    # fraction of a diameter above it; a heap inserted into it would start with overlaps)
+    z_rain = max(z_below, float((below.pos[:, 2] + below.rad).max())) if below.n else z_below
+    pos = bed.insertion_positions(radii, (0.0, 0.0), (L_heap, Ly), z_rain, rng)
     start_id = int(below.pid.max()) + 1 if below.n else 0
     heap = Particles.create(pos, radii, below.density if below.n else bed.solid_density(mat),
                             pid=start_id + np.arange(radii.size))
     p = Particles.concat(below, heap) if below.n else heap
-    # build area: a container up to the top of the layer below at x = Lx (above it powder overflows);
+    # build area: a container whose wall at x = Lx reaches the roller's lowest point z_gap (the machine's
+    # working plane, as the walls of a build cylinder whose plate was lowered one layer): powder pushed
+    # above it overflows, powder below it stays in the new layer;
     # feed box: a temporary wall at x = L_heap above the bed holds the standby powder while it settles
-    planes = box_planes((0.0, 0.0, sub), (Lx, Ly, Lz), x_high_top=z_below)
+    planes = box_planes((0.0, 0.0, sub), (Lx, Ly, Lz), x_high_top=z_gap)
     feed_wall = plane((L_heap, 0.0, 0.0), (-1, 0, 0), z_min=z_below + 0.5 * scene.psd.max_d_um * UM)
     run = Run(scene, p, np.vstack([planes, feed_wall]), progress)
-    log.info("layer: %d particles below, %d standby; roller R = %.0f µm, gap at %.0f µm, %.3g m/s",
-             below.n, heap.n, R / UM, (z_gap - sub) / UM, rs.speed_m_per_s)
-    run.settle("layer: settle standby powder in the feed box")
-    run.dem.planes = planes                  # open the feed box
-    run.dem.hist_w = np.ascontiguousarray(run.dem.hist_w[:, list(range(planes.shape[0])) + [-1]])
-    heap_top = float((run.dem.p.pos[:, 2] + run.dem.p.rad).max())
-    h_top = heap_top - z_gap
-    reach = math.sqrt(max(0.0, 2 * R * h_top - h_top ** 2)) if h_top < R else R
-    x0 = -reach - 0.5 * scene.psd.max_d_um * UM   # the roller's front clears the heap at every height
-    roller = Roller(x0, z_gap + R, R, 0.5 * (Ly - rs.length_um * UM), 0.5 * (Ly + rs.length_um * UM),
-                    rs.speed_m_per_s, rs.speed_m_per_s / R if rs.angular_velocity_rad_per_s is None else rs.angular_velocity_rad_per_s)
-    dem = run.dem
-    x_end = Lx + reach
-    n_travel = int(math.ceil((x_end - x0) / (rs.speed_m_per_s * dem.dt)))
-    dem.roller = roller.as_array()
-    removed = [0]
-
-    escaped = [0]
+    removed, escaped = [0], [0]
 
     def drain(sys_):
         if sys_.steps % DRAIN_EVERY == 0:
@@ -256,6 +246,22 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
                 removed[0] += int(over.sum())
                 escaped[0] += int((up & ~over).sum())
                 sys_.set_particles(sys_.p.subset(~gone))
+
+    log.info("layer: %d particles below, %d standby; roller R = %.0f µm, gap at %.0f µm, %.3g m/s",
+             below.n, heap.n, R / UM, (z_gap - sub) / UM, rs.speed_m_per_s)
+    run.settle("layer: settle standby powder in the feed box")  # rained partly above Lz: no drain yet
+    run.dem.planes = planes                  # open the feed box
+    run.dem.hist_w = np.ascontiguousarray(run.dem.hist_w[:, list(range(planes.shape[0])) + [-1]])
+    heap_top = float((run.dem.p.pos[:, 2] + run.dem.p.rad).max())
+    h_top = heap_top - z_gap
+    reach = math.sqrt(max(0.0, 2 * R * h_top - h_top ** 2)) if h_top < R else R
+    x0 = -reach - 0.5 * scene.psd.max_d_um * UM   # the roller's front clears the heap at every height
+    roller = Roller(x0, z_gap + R, R, 0.5 * (Ly - rs.length_um * UM), 0.5 * (Ly + rs.length_um * UM),
+                    rs.speed_m_per_s, rs.speed_m_per_s / R if rs.angular_velocity_rad_per_s is None else rs.angular_velocity_rad_per_s)
+    dem = run.dem
+    x_end = Lx + reach
+    n_travel = int(math.ceil((x_end - x0) / (rs.speed_m_per_s * dem.dt)))
+    dem.roller = roller.as_array()
 
     def move_roller_and_drain(sys_):
         sys_.roller[0] += rs.speed_m_per_s * sys_.dt
@@ -286,6 +292,10 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
                                       "input_checkpoint": str(inp),
                                       "layer_bottom_m": z_below})
     write_checkpoint(ds, out)
+    if phi < THIN_LAYER_PACKING:
+        log.warning("layer: new-layer packing fraction %.3f is below %.2f: the roller left too little powder "
+                    "(overflow %d, thrown off %d); check roller.dose_factor, standby_length_um and speed",
+                    phi, THIN_LAYER_PACKING, removed[0], escaped[0])
     log.info("layer: %d particles, new-layer packing fraction %.3f, %d pushed over the end → %s",
              dem.p.n, phi, removed[0], out)
     return ds
