@@ -10,6 +10,8 @@
     10 000-particle bed in it, side by side.
 (d) Powder: gas on vs off on the demo pack and layer scenes (packing fraction and run time), and the
     spread-layer packing fraction over seeds (mean ± standard deviation) → benchmarks/out/powder_*.csv.
+(e) Geometric VOF advection (flow/vof_cases.py): reversed vortex 32–128², Zalesak 100–200², LeVeque 3-D
+    32–64³: E1, volume error, bounds, ns per cell and step → benchmarks/out/vof_cases.csv.
 """
 
 from __future__ import annotations
@@ -296,6 +298,22 @@ def powder_gas_and_seeds() -> None:
         pd.DataFrame({"seed": range(len(phis)), "layer_packing": phis}).to_csv(OUT / "powder_layer_seeds.csv", index=False)
 
 
+def vof_advection() -> None:
+    """Geometric VOF cases (flow/vof_cases.py): E1, volume error, bounds and cost per cell and step."""
+    import pandas as pd
+    from slmflow.flow import vof_cases as C
+    rows = []
+    for name, fun, sizes in (("reversed_vortex", C.reversed_vortex, (32, 64, 128)), ("zalesak", C.zalesak, (100, 200)),
+                             ("leveque_3d", C.leveque, (32, 64))):
+        for N in sizes:
+            r = {"case": name, "N": N, **fun(N)}
+            rows.append(r)
+            print(f"  {name:16s} N = {N:4d}: E1 = {r['E1']:.3e}, volume error {r['volume_rel_error']:.1e}, "
+                  f"α ∈ [{r['alpha_min']:.1e}, 1 + {r['alpha_max'] - 1:.1e}], {r['steps']} steps, {r['wall_s']:.1f} s "
+                  f"({r['ns_per_cell_step']:.0f} ns per cell-step)", flush=True)
+    pd.DataFrame(rows).to_csv(OUT / "vof_cases.csv", index=False, float_format="%.6g")
+
+
 def main() -> None:
     import numba
     print(f"numba threads: {numba.get_num_threads()}")
@@ -307,6 +325,8 @@ def main() -> None:
     dem_speed()
     print("(d) powder: gas on/off, spread-layer packing over seeds")
     powder_gas_and_seeds()
+    print("(e) VOF advection: reversed vortex, Zalesak, LeVeque 3-D")
+    vof_advection()
     print("(a) speed vs error: Eagar–Tsai grid ladder")
     speed_vs_error()
 

@@ -1,0 +1,203 @@
+"""PLIC geometry of a unit cube: the volume under a plane, its inverse, and interface normals.
+
+The interface in a cell is the plane m·x = α in cell-local coordinates x ∈ [0, 1]³, the metal (α1 = 1
+side) on m·x ≤ α, so m points out of the metal. The volume–plane relations are the analytic ones of
+Scardovelli & Zaleski (2000, J. Comput. Phys. 164:228), written here for the cube [0, 1]³; the normal is
+the mixed Youngs-centred scheme (MYC) of Aulisa, Manservisi, Scardovelli & Zaleski (2007, J. Comput.
+Phys. 225:2301), the one Basilisk's ``vof.h`` uses, so the reversed-vortex errors of VALIDATION.md compare
+like with like. The paper's solver (OpenFOAM isoAdvector) works on unstructured meshes; on slmflow's
+Cartesian grid a split PLIC scheme is the standard, cheaper choice that conserves volume to round-off
+(see vof.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+#: |m| components below this count as zero (axis-aligned planes) in the case split of the volume formula.
+TINY = 1e-14
+
+
+@njit(cache=True, inline="always")
+def _sorted3(a, b, c):
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+    if a > b:
+        a, b = b, a
+    return a, b, c
+
+
+@njit(cache=True)
+def _volume_half(m1, m2, m3, a):
+    """Volume under m·x = a in the unit cube for 0 ≤ m1 ≤ m2 ≤ m3, m1 + m2 + m3 = 1, 0 ≤ a ≤ 1/2."""
+    m12 = m1 + m2
+    if a < m1:
+        return a * a * a / (6.0 * m1 * m2 * m3)
+    if a < m2:
+        return a * (a - m1) / (2.0 * m2 * m3) + m1 * m1 / (6.0 * m2 * m3)
+    if a < min(m12, m3):
+        return (a * a * (3.0 * m12 - a) + m1 * m1 * (m1 - 3.0 * a) + m2 * m2 * (m2 - 3.0 * a)) / (6.0 * m1 * m2 * m3)
+    if m3 < m12:
+        return (a * a * (3.0 - 2.0 * a) + m1 * m1 * (m1 - 3.0 * a) + m2 * m2 * (m2 - 3.0 * a)
+                + m3 * m3 * (m3 - 3.0 * a)) / (6.0 * m1 * m2 * m3)
+    return (2.0 * a - m12) / (2.0 * m3)
+
+
+@njit(cache=True)
+def plane_volume(mx, my, mz, alpha):
+    """Fraction of the unit cube [0, 1]³ where mx·x + my·y + mz·z ≤ alpha (any signs, any scale)."""
+    s = abs(mx) + abs(my) + abs(mz)
+    if s == 0.0:
+        return 1.0 if alpha >= 0.0 else 0.0
+    # reflect negative components (x → 1 − x) and scale to |m|₁ = 1
+    a = (alpha - min(mx, 0.0) - min(my, 0.0) - min(mz, 0.0)) / s
+    if a <= 0.0:
+        return 0.0
+    if a >= 1.0:
+        return 1.0
+    m1, m2, m3 = _sorted3(abs(mx) / s, abs(my) / s, abs(mz) / s)
+    if m1 < TINY:
+        m1 = 0.0
+    if m2 < TINY:
+        m2 = 0.0
+    if a <= 0.5:
+        return _volume_half(m1, m2, m3, a)
+    return 1.0 - _volume_half(m1, m2, m3, 1.0 - a)
+
+
+@njit(cache=True)
+def plane_alpha(mx, my, mz, f):
+    """The α with plane_volume(m, α) = f for 0 < f < 1 (safeguarded Newton on the monotone volume)."""
+    lo = min(mx, 0.0) + min(my, 0.0) + min(mz, 0.0)
+    hi = max(mx, 0.0) + max(my, 0.0) + max(mz, 0.0)
+    a = lo + f * (hi - lo)
+    for _ in range(100):
+        v = plane_volume(mx, my, mz, a) - f
+        if abs(v) < 1e-15:
+            break
+        if v > 0.0:
+            hi = a
+        else:
+            lo = a
+        # dV/dα = (area of the cut) / |m|₂-ish: estimate by a secant over a small step, fall back to bisection
+        h = 1e-7 * (abs(mx) + abs(my) + abs(mz))
+        dv = (plane_volume(mx, my, mz, a + h) - plane_volume(mx, my, mz, a - h)) / (2.0 * h)
+        an = a - v / dv if dv > 0.0 else 0.5 * (lo + hi)
+        if not (lo < an < hi):
+            an = 0.5 * (lo + hi)
+        if hi - lo < 1e-16 * (abs(mx) + abs(my) + abs(mz)):
+            break
+        a = an
+    return a
+
+
+@njit(cache=True, inline="always")
+def _c(f, i, j, k):
+    """Fraction with zero-gradient continuation past the grid's edges."""
+    nx, ny, nz = f.shape
+    return f[min(max(i, 0), nx - 1), min(max(j, 0), ny - 1), min(max(k, 0), nz - 1)]
+
+
+@njit(cache=True, inline="always")
+def _cd(f, i, j, k, d, t, a, b):
+    """Fraction at offset t along axis d and a, b along the next two axes (cyclic)."""
+    if d == 0:
+        return _c(f, i + t, j + a, k + b)
+    if d == 1:
+        return _c(f, i + b, j + t, k + a)
+    return _c(f, i + a, j + b, k + t)
+
+
+@njit(cache=True)
+def mycs_normal(f, i, j, k):
+    """MYC normal of cell (i, j, k), pointing out of the metal, scaled to |m|₁ = 1.
+
+    Candidates: three height-function-like "central" normals (columns of three cells along x, y or z in
+    a cross of five columns) and Youngs' gradient of the 3×3×3 block; the central one with the largest
+    dominant component, unless Youngs' dominant component is smaller (Aulisa et al. 2007). A direction
+    whose two ends hold equal metal (a one-cell-thick slab, say) offers no central candidate.
+    """
+    best = (0.0, 0.0, 0.0)
+    best_dom = -1.0
+    for d in range(3):
+        lo_end = 0.0
+        hi_end = 0.0
+        h1p = 0.0
+        h1m = 0.0
+        h2p = 0.0
+        h2m = 0.0
+        for t in range(-1, 2):
+            h1p += _cd(f, i, j, k, d, t, 1, 0)
+            h1m += _cd(f, i, j, k, d, t, -1, 0)
+            h2p += _cd(f, i, j, k, d, t, 0, 1)
+            h2m += _cd(f, i, j, k, d, t, 0, -1)
+            for u in range(-1, 2):
+                lo_end += _cd(f, i, j, k, d, -1, t, u)
+                hi_end += _cd(f, i, j, k, d, 1, t, u)
+        if lo_end == hi_end:
+            continue
+        md = 1.0 if lo_end > hi_end else -1.0        # metal on the −d side: normal along +d
+        m1 = -0.5 * (h1p - h1m)                      # −∂h/∂e, h the metal height of a column,
+        m2 = -0.5 * (h2p - h2m)                      # whichever side the metal is on
+        s1 = 1.0 + abs(m1) + abs(m2)
+        dom = 1.0 / s1
+        if dom > best_dom:
+            best_dom = dom
+            if d == 0:
+                best = (md / s1, m1 / s1, m2 / s1)
+            elif d == 1:
+                best = (m2 / s1, md / s1, m1 / s1)
+            else:
+                best = (m1 / s1, m2 / s1, md / s1)
+    # Youngs: −∇f from the 3×3×3 block with weights (1, 2, 1) across each direction
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for a in range(-1, 2):
+        for b in range(-1, 2):
+            w = (2.0 - abs(a)) * (2.0 - abs(b))
+            gx += w * (_c(f, i + 1, j + a, k + b) - _c(f, i - 1, j + a, k + b))
+            gy += w * (_c(f, i + a, j + 1, k + b) - _c(f, i + a, j - 1, k + b))
+            gz += w * (_c(f, i + a, j + b, k + 1) - _c(f, i + a, j + b, k - 1))
+    sy = abs(gx) + abs(gy) + abs(gz)
+    if sy > 0.0:
+        ydom = max(abs(gx), max(abs(gy), abs(gz))) / sy
+        if best_dom < 0.0 or best_dom > ydom:
+            return -gx / sy, -gy / sy, -gz / sy
+    if best_dom < 0.0:
+        return 0.0, 0.0, 1.0
+    return best
+
+
+@njit(cache=True)
+def segment_fraction(mx, my, mz, alpha, axis, x0, x1):
+    """Metal fraction of the slice x_axis ∈ [x0, x1] of the unit cube cut by m·x = α (the region a face
+    flux sweeps out of its upwind cell), as a fraction of the slice's volume."""
+    w = x1 - x0
+    if w <= 0.0:
+        return 0.0
+    if axis == 0:
+        return plane_volume(mx * w, my, mz, alpha - mx * x0)
+    if axis == 1:
+        return plane_volume(mx, my * w, mz, alpha - my * x0)
+    return plane_volume(mx, my, mz * w, alpha - mz * x0)
+
+
+def volume_fraction_of(phi, nsub: int, x, y, z, dx, dy, dz):
+    """Cell metal fractions of the region phi(x, y, z) ≥ 0 (numpy, for initial conditions): phi must be
+    1-Lipschitz (a signed distance, or a min/max of them), so a cell whose centre value exceeds half its
+    diagonal is pure; cut cells are sampled with nsub³ points. x, y, z are 1-D arrays of cell centres."""
+    import numpy as np
+    X, Y, Z = np.meshgrid(x, y, z, indexing="ij")
+    p = phi(X, Y, Z)
+    f = (p >= 0).astype(float)
+    half = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz)
+    off = (np.arange(nsub) + 0.5) / nsub - 0.5
+    ox, oy, oz = np.meshgrid(off * dx, off * dy, off * dz, indexing="ij")
+    for a, b, c in zip(*np.nonzero(np.abs(p) <= half)):
+        f[a, b, c] = np.mean(phi(x[a] + ox, y[b] + oy, z[c] + oz) >= 0)
+    return f
