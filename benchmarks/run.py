@@ -12,6 +12,8 @@
     spread-layer packing fraction over seeds (mean ± standard deviation) → benchmarks/out/powder_*.csv.
 (e) Geometric VOF advection (flow/vof_cases.py): reversed vortex 32–128², Zalesak 100–200², LeVeque 3-D
     32–64³: E1, volume error, bounds, ns per cell and step → benchmarks/out/vof_cases.csv.
+(f) The pressure solve (flow/multigrid.py) on 180×100×55 at density ratio 4420:1, in plain 7-point
+    stencil sweeps measured in the same run (target ≤ 50), cold and warm-started.
 """
 
 from __future__ import annotations
@@ -62,6 +64,49 @@ def plain_stencil(h, T, k, dt, inv_dx2):
                     kj = k[z + dz, y + dy, x + dx]
                     q += 2.0 * ki * kj / (ki + kj) * (T[z + dz, y + dy, x + dx] - Ti)
                 h[z, y, x] += dt * q * inv_dx2
+
+
+@njit(cache=True, parallel=True)
+def laplacian_sweep(p, out):
+    """A plain constant-coefficient 7-point Laplacian (interior): the unit the Poisson cost is quoted in."""
+    nx, ny, nz = p.shape
+    for i in prange(1, nx - 1):
+        for j in range(1, ny - 1):
+            for k in range(1, nz - 1):
+                out[i, j, k] = (p[i - 1, j, k] + p[i + 1, j, k] + p[i, j - 1, k] + p[i, j + 1, k]
+                                + p[i, j, k - 1] + p[i, j, k + 1] - 6.0 * p[i, j, k])
+
+
+def pressure_solve() -> None:
+    """MGPCG on the paper's 180×100×55 grid: a Ti-6Al-4V plate with a melt-pool dimple under argon
+    (ρ 4420 : 1), open top; cost of a cold and a warm-started solve in plain-stencil sweeps."""
+    from slmflow.flow.multigrid import PressureSolver
+    from tests.physics.test_multigrid import face_beta
+    shape, h = (180, 100, 55), 4e-6
+    x, y, z = ((np.arange(n) + 0.5) * h for n in shape)
+    X, Y, Z = np.meshgrid(x, y, z, indexing="ij")
+    surface = 30 * h - 8 * h * np.exp(-((X - 0.6 * x[-1]) ** 2 + (Y - 0.5 * y[-1]) ** 2) / (15 * h) ** 2)
+    rho = np.where(Z < surface, 4420.0, 1.0)
+    t = time.perf_counter()
+    solver = PressureSolver(face_beta(rho), h, dirichlet=((False, False), (False, False), (False, True)))
+    t_build = time.perf_counter() - t
+    s = np.random.default_rng(0).normal(size=shape) / 1e-7
+    p = np.zeros(shape)
+    solver.solve(s, p.copy())                                   # compile
+    t = time.perf_counter()
+    rel = solver.solve(s, p, tol=1e-10)
+    t_cold, it_cold = time.perf_counter() - t, solver.iterations
+    s2 = s * (1 + 0.01 * np.random.default_rng(1).normal(size=shape))  # the next step's source
+    t = time.perf_counter()
+    rel2 = solver.solve(s2, p, tol=1e-10)
+    t_warm, it_warm = time.perf_counter() - t, solver.iterations
+    a, out = np.random.rand(*shape), np.zeros(shape)
+    laplacian_sweep(a, out)
+    t_sweep = min(_timed(lambda: laplacian_sweep(a, out)) for _ in range(20))
+    print(f"  180×100×55, ρ 4420:1, open top: build {t_build * 1e3:.0f} ms; cold solve to 1e-10 in {it_cold} iterations "
+          f"{t_cold * 1e3:.0f} ms = {t_cold / t_sweep:.0f} plain-stencil sweeps (residual {rel:.1e}); warm start (source "
+          f"changed 1 %) {it_warm} iterations {t_warm * 1e3:.0f} ms = {t_warm / t_sweep:.0f} sweeps (residual {rel2:.1e}); "
+          f"one sweep {t_sweep * 1e3:.2f} ms; target ≤ 50 sweeps")
 
 
 def speed_vs_error() -> None:
@@ -325,6 +370,8 @@ def main() -> None:
     dem_speed()
     print("(d) powder: gas on/off, spread-layer packing over seeds")
     powder_gas_and_seeds()
+    print("(f) pressure Poisson solve (MGPCG)")
+    pressure_solve()
     print("(e) VOF advection: reversed vortex, Zalesak, LeVeque 3-D")
     vof_advection()
     print("(a) speed vs error: Eagar–Tsai grid ladder")

@@ -1,0 +1,339 @@
+"""Pressure Poisson solver of the projection step (paper Eq. 6 with variable density):
+
+    ∇·(β ∇p) = s,   β = 1/ρ on the faces,
+
+finite volumes on a cell-centred grid, solved by conjugate gradients preconditioned with one geometric
+multigrid V-cycle (MGPCG). Multigrid alone loses its rate at density jumps of 4420:1; as a preconditioner
+it keeps CG's iteration count nearly independent of both the grid and the jump.
+
+Discretisation (matrix form, volume-integrated): (A p)_c = Σ_faces g_f (p_nb − p_c) with face conductance
+g_f = β_f · area_f / distance between the two centres. A wall (Neumann, ∂p/∂n = 0) has g = 0; a
+Dirichlet side (p = 0 on the face: an open top) has g = β · area / (half the cell width) with no
+neighbour. The right-hand side is s × cell volume.
+
+Coarsening: cells are merged in pairs along every direction (an odd count leaves one single cell at the
+end, so any grid, the paper's 180×100×55 included, coarsens to one cell). A coarse face sums β·area over
+the fine faces it covers and divides by the distance between the coarse centres — the finite-volume
+operator of the coarse (possibly non-uniform) grid. Restriction sums the residuals of the merged cells,
+prolongation injects the correction back (piecewise constant); smoothing is red–black Gauss–Seidel,
+forward before and reversed after the coarse correction so the V-cycle is a symmetric preconditioner.
+The coarsest grid (≤ COARSEST_CELLS) is solved with a dense pseudo-inverse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+#: Grids with at most this many cells are solved directly.
+COARSEST_CELLS = 64
+#: Red–black Gauss–Seidel sweeps before and after each coarse correction.
+SMOOTH_SWEEPS = 2
+
+
+@njit(cache=True, parallel=True)
+def apply_operator(p, gx, gy, gz, out):
+    """out = A p (volume-integrated ∇·β∇p; boundary faces act on the cell alone)."""
+    nx, ny, nz = p.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                pc = p[i, j, k]
+                s = -(gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]) * pc
+                if i > 0:
+                    s += gx[i, j, k] * p[i - 1, j, k]
+                if i < nx - 1:
+                    s += gx[i + 1, j, k] * p[i + 1, j, k]
+                if j > 0:
+                    s += gy[i, j, k] * p[i, j - 1, k]
+                if j < ny - 1:
+                    s += gy[i, j + 1, k] * p[i, j + 1, k]
+                if k > 0:
+                    s += gz[i, j, k] * p[i, j, k - 1]
+                if k < nz - 1:
+                    s += gz[i, j, k + 1] * p[i, j, k + 1]
+                out[i, j, k] = s
+
+
+@njit(cache=True, inline="always")
+def _gs_cell(p, b, gx, gy, gz, i, j, k, nx, ny, nz):
+    d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
+    if d == 0.0:
+        return
+    s = 0.0
+    if i > 0:
+        s += gx[i, j, k] * p[i - 1, j, k]
+    if i < nx - 1:
+        s += gx[i + 1, j, k] * p[i + 1, j, k]
+    if j > 0:
+        s += gy[i, j, k] * p[i, j - 1, k]
+    if j < ny - 1:
+        s += gy[i, j + 1, k] * p[i, j + 1, k]
+    if k > 0:
+        s += gz[i, j, k] * p[i, j, k - 1]
+    if k < nz - 1:
+        s += gz[i, j, k + 1] * p[i, j, k + 1]
+    p[i, j, k] = (s - b[i, j, k]) / d
+
+
+@njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz"})
+def _rbgs(p, b, gx, gy, gz, color):
+    """One colour of a red–black Gauss–Seidel sweep on A p = b: interior cells without bounds tests,
+    the grid's outer layer through the general cell update."""
+    nx, ny, nz = p.shape
+    for i in prange(nx):
+        for j in range(ny):
+            k0 = (i + j + color) % 2
+            if 0 < i < nx - 1 and 0 < j < ny - 1 and nz > 2:
+                if k0 == 0:
+                    _gs_cell(p, b, gx, gy, gz, i, j, 0, nx, ny, nz)
+                    k0 = 2
+                for k in range(k0, nz - 1, 2):
+                    gw = gx[i, j, k]
+                    ge = gx[i + 1, j, k]
+                    gs = gy[i, j, k]
+                    gn = gy[i, j + 1, k]
+                    gb = gz[i, j, k]
+                    gt = gz[i, j, k + 1]
+                    d = gw + ge + gs + gn + gb + gt
+                    s = (gw * p[i - 1, j, k] + ge * p[i + 1, j, k] + gs * p[i, j - 1, k] + gn * p[i, j + 1, k]
+                         + gb * p[i, j, k - 1] + gt * p[i, j, k + 1])
+                    p[i, j, k] = (s - b[i, j, k]) / d
+                if (nz - 1 - k0) % 2 == 0:
+                    _gs_cell(p, b, gx, gy, gz, i, j, nz - 1, nx, ny, nz)
+            else:
+                for k in range(k0, nz, 2):
+                    _gs_cell(p, b, gx, gy, gz, i, j, k, nx, ny, nz)
+
+
+@njit(cache=True, parallel=True)
+def _mean_after(rho, Ad, alpha):
+    """Mean of ρ + α A d."""
+    rf = rho.reshape(rho.size)
+    af = Ad.reshape(Ad.size)
+    m = 0.0
+    for q in prange(rf.size):
+        m += rf[q] + alpha * af[q]
+    return m / rf.size
+
+
+@njit(cache=True, parallel=True)
+def _cg_update(p, rho, d, Ad, alpha, shift):
+    """p += α d, ρ += α A d − shift; returns ‖ρ‖²."""
+    n = p.size
+    pf = p.reshape(n)      # flat views, one per statement: numba 0.6x loses the writes through
+    rf = rho.reshape(n)    # views unpacked from a tuple in a parallel function
+    df = d.reshape(n)
+    af = Ad.reshape(n)
+    acc = 0.0
+    for q in prange(n):
+        pf[q] += alpha * df[q]
+        rf[q] += alpha * af[q] - shift
+        acc += rf[q] * rf[q]
+    return acc
+
+
+@njit(cache=True, parallel=True)
+def _dot(a, b):
+    af = a.reshape(a.size)
+    bf = b.reshape(b.size)
+    acc = 0.0
+    for q in prange(af.size):
+        acc += af[q] * bf[q]
+    return acc
+
+
+@njit(cache=True, parallel=True)
+def _direction(d, z, beta):
+    """d = z + β d."""
+    df = d.reshape(d.size)
+    zf = z.reshape(z.size)
+    for q in prange(df.size):
+        df[q] = zf[q] + beta * df[q]
+
+
+@njit(cache=True)
+def _restrict(r, rc):
+    rc[:] = 0.0
+    nx, ny, nz = r.shape
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                rc[i // 2, j // 2, k // 2] += r[i, j, k]
+
+
+@njit(cache=True, parallel=True)
+def _prolong_add(ec, e):
+    nx, ny, nz = e.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                e[i, j, k] += ec[i // 2, j // 2, k // 2]
+
+
+def _coarse_widths(w: np.ndarray) -> np.ndarray:
+    n = (w.size + 1) // 2
+    out = np.zeros(n)
+    np.add.at(out, np.arange(w.size) // 2, w)
+    return out
+
+
+def _conductance(ba: np.ndarray, widths: np.ndarray, axis: int, dirichlet: tuple[bool, bool]) -> np.ndarray:
+    """Face conductances from β·area and the cell widths along axis."""
+    shape = [1, 1, 1]
+    shape[axis] = -1
+    w = widths
+    dist = np.concatenate([[0.5 * w[0]], 0.5 * (w[1:] + w[:-1]), [0.5 * w[-1]]]).reshape(shape)
+    g = ba / dist
+    lo = [slice(None)] * 3
+    hi = [slice(None)] * 3
+    lo[axis], hi[axis] = 0, -1
+    if not dirichlet[0]:
+        g[tuple(lo)] = 0.0
+    if not dirichlet[1]:
+        g[tuple(hi)] = 0.0
+    return np.ascontiguousarray(g)
+
+
+def _pair_sum(x: np.ndarray, axis: int) -> np.ndarray:
+    """Sum neighbouring pairs along axis (the last entry alone when the count is odd)."""
+    out = np.take(x, np.arange(0, x.shape[axis], 2), axis=axis).copy()
+    odd = np.take(x, np.arange(1, x.shape[axis], 2), axis=axis)
+    sl = [slice(None)] * 3
+    sl[axis] = slice(0, odd.shape[axis])
+    out[tuple(sl)] += odd
+    return out
+
+
+def _coarse_ba(ba: np.ndarray, axis: int) -> np.ndarray:
+    """β·area of each coarse face: the sum over the fine faces it covers."""
+    n = ba.shape[axis] - 1                        # fine cells along axis
+    nc = (n + 1) // 2
+    sub = np.take(ba, np.minimum(2 * np.arange(nc + 1), n), axis=axis)   # fine face of coarse face I
+    for a in range(3):
+        if a != axis:
+            sub = _pair_sum(sub, a)
+    return sub
+
+
+@dataclass
+class _Level:
+    g: tuple[np.ndarray, np.ndarray, np.ndarray]
+    shape: tuple[int, int, int]
+    r: np.ndarray = field(init=False)
+    e: np.ndarray = field(init=False)
+    b: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        self.r = np.zeros(self.shape)
+        self.e = np.zeros(self.shape)
+        self.b = np.zeros(self.shape)
+
+
+class PressureSolver:
+    """MGPCG for ∇·(β∇p) = s on a uniform grid of spacing h with face coefficients βx, βy, βz
+    (shapes (nx+1, ny, nz), (nx, ny+1, nz), (nx, ny, nz+1)); dirichlet[axis] = (low side, high side)
+    True where p = 0 on that side, else a wall. Build once per step (β changes with α1), then solve."""
+
+    def __init__(self, beta: tuple[np.ndarray, np.ndarray, np.ndarray], h: float,
+                 dirichlet=((False, False), (False, False), (False, False))):
+        bx = beta[0]
+        shape = (bx.shape[0] - 1, bx.shape[1], bx.shape[2])
+        self.shape = shape
+        self.h = h
+        self.singular = not any(any(d) for d in dirichlet)
+        widths = [np.full(n, h) for n in shape]
+        ba = [np.ascontiguousarray(beta[a], float) * h * h for a in range(3)]
+        self.levels: list[_Level] = []
+        while True:
+            g = tuple(_conductance(ba[a], widths[a], a, dirichlet[a]) for a in range(3))
+            lev = _Level(g, tuple(w.size for w in widths))
+            self.levels.append(lev)
+            if int(np.prod(lev.shape)) <= COARSEST_CELLS:
+                break
+            ba = [_coarse_ba(ba[a], a) for a in range(3)]
+            widths = [_coarse_widths(w) for w in widths]
+        self._coarse_inverse()
+        self.iterations = 0
+        self.cycles = 0
+
+    def _coarse_inverse(self):
+        lev = self.levels[-1]
+        n = int(np.prod(lev.shape))
+        A = np.zeros((n, n))
+        unit = np.zeros(lev.shape)
+        col = np.zeros(lev.shape)
+        for c in range(n):
+            unit.flat[c] = 1.0
+            apply_operator(unit, *lev.g, col)
+            A[:, c] = col.ravel()
+            unit.flat[c] = 0.0
+        self._Ainv = np.linalg.pinv(A)
+
+    def _vcycle(self, level: int, b: np.ndarray, e: np.ndarray) -> None:
+        lev = self.levels[level]
+        if level == len(self.levels) - 1:
+            e[:] = (self._Ainv @ b.ravel()).reshape(lev.shape)
+            return
+        e[:] = 0.0
+        for _ in range(SMOOTH_SWEEPS):
+            _rbgs(e, b, *lev.g, 0)
+            _rbgs(e, b, *lev.g, 1)
+        apply_operator(e, *lev.g, lev.r)
+        lev.r[:] = b - lev.r
+        nxt = self.levels[level + 1]
+        _restrict(lev.r, nxt.b)
+        self._vcycle(level + 1, nxt.b, nxt.e)
+        _prolong_add(nxt.e, e)
+        for _ in range(SMOOTH_SWEEPS):
+            _rbgs(e, b, *lev.g, 1)
+            _rbgs(e, b, *lev.g, 0)
+
+    def _precondition(self, rho: np.ndarray, z: np.ndarray) -> None:
+        """z = M⁻¹ rho for K = −A (positive semi-definite): one V-cycle on A z = −rho."""
+        self.cycles += 1
+        self._vcycle(0, -rho, z)
+
+    def solve(self, s: np.ndarray, p: np.ndarray, tol: float = 1e-10, max_iter: int = 200) -> float:
+        """Solve ∇·(β∇p) = s for p (in place; p is the warm start). Returns the final relative residual
+        ‖b − A p‖₂ / ‖b‖₂ with b = s × cell volume. With walls all round, the mean of s is removed first
+        (a closed box has a solution only for a zero net source) and p is returned with zero mean."""
+        g = self.levels[0].g
+        b = s * self.h ** 3
+        if self.singular:
+            b = b - b.mean()
+        bnorm = float(np.linalg.norm(b))
+        self.iterations = 0
+        if bnorm == 0.0:
+            p[:] = 0.0
+            return 0.0
+        Ad = np.empty_like(p)
+        apply_operator(p, *g, Ad)
+        rho = Ad - b                                  # residual of K p = −b, K = −A
+        if self.singular:
+            rho -= rho.mean()
+        rel = float(np.linalg.norm(rho)) / bnorm
+        z = np.zeros_like(p)
+        if rel <= tol:
+            return rel
+        self._precondition(rho, z)
+        d = z.copy()
+        rz = float(np.vdot(rho, z))
+        while self.iterations < max_iter:
+            apply_operator(d, *g, Ad)                 # K d = −Ad
+            alpha = rz / -_dot(d, Ad)
+            shift = _mean_after(rho, Ad, alpha) if self.singular else 0.0   # keep ρ ⊥ constants
+            rr = _cg_update(p, rho, d, Ad, alpha, shift)
+            self.iterations += 1
+            rel = float(np.sqrt(rr)) / bnorm
+            if rel <= tol:
+                break
+            self._precondition(rho, z)
+            rz_new = _dot(rho, z)
+            _direction(d, z, rz_new / rz)
+            rz = rz_new
+        if self.singular:
+            p -= p.mean()
+        return rel
