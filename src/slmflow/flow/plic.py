@@ -198,6 +198,10 @@ def volume_fraction_of(phi, nsub: int, x, y, z, dx, dy, dz):
     half = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz)
     off = (np.arange(nsub) + 0.5) / nsub - 0.5
     ox, oy, oz = np.meshgrid(off * dx, off * dy, off * dz, indexing="ij")
+    # each sample counts through a ramp of one sample spacing across the surface instead of a step:
+    # the estimate then varies smoothly with the surface's position (a step's O(1/nsub) jitter would
+    # swamp second differences, e.g. height-function curvatures)
+    ramp = min(dx, dy, dz) / nsub
     for a, b, c in zip(*np.nonzero(np.abs(p) <= half)):
-        f[a, b, c] = np.mean(phi(x[a] + ox, y[b] + oy, z[c] + oz) >= 0)
+        f[a, b, c] = np.mean(np.clip(0.5 + phi(x[a] + ox, y[b] + oy, z[c] + oz) / ramp, 0.0, 1.0))
     return f

@@ -1,0 +1,42 @@
+"""Height-function curvature (flow/curvature.py) on circles and spheres against κ = (dim − 1)/R. The
+Laplace-pressure check of the static droplet needs κ within 2 % on D = 10 cells (40 µm at 4 µm)."""
+
+import numpy as np
+import pytest
+
+from slmflow.flow.curvature import curvature
+from slmflow.flow.plic import volume_fraction_of
+
+
+def kappa_errors(D: float, dim: int, metal_inside: bool = True):
+    R, N = D / 2, int(D + 10)
+    x = np.arange(N) + 0.5
+    c = N / 2 + 0.13                                   # off the grid's symmetry
+    if dim == 3:
+        phi = lambda X, Y, Z: R - np.sqrt((X - c) ** 2 + (Y - c + 0.21) ** 2 + (Z - c + 0.07) ** 2)  # noqa: E731
+        f = volume_fraction_of(phi, 16, x, x, x, 1.0, 1.0, 1.0)
+    else:
+        phi = lambda X, Y, Z: R - np.sqrt((X - c) ** 2 + (Y - c + 0.21) ** 2)  # noqa: E731
+        f = volume_fraction_of(phi, 16, x, x, np.array([0.5]), 1.0, 1.0, 1.0)
+    if not metal_inside:
+        f = 1.0 - f
+    k = np.empty_like(f)
+    missing = curvature(f, 1.0, k)
+    rel = k[~np.isnan(k)] / ((dim - 1) / R * (1 if metal_inside else -1)) - 1
+    return float(rel.mean()), float(np.sqrt(np.mean(rel ** 2))), missing
+
+
+@pytest.mark.parametrize("dim, D", [(3, 10), (2, 25.6)])
+def test_height_function_curvature_of_circles_and_spheres(dim, D):
+    for inside in (True, False):                       # a droplet and a bubble: the sign follows n
+        mean, rms, missing = kappa_errors(D, dim, inside)
+        print(f"{dim}-D, D = {D} cells, metal {'inside' if inside else 'outside'}: mean κ error {mean:+.2e}, rms {rms:.2e}")
+        assert missing == 0
+        assert abs(mean) <= 0.02
+        assert rms <= 0.05
+
+
+def test_curvature_error_falls_with_resolution():
+    coarse, fine = kappa_errors(10, 2)[1], kappa_errors(25.6, 2)[1]
+    print(f"2-D rms κ error: {coarse:.2e} (D = 10) → {fine:.2e} (D = 25.6)")
+    assert fine < 0.5 * coarse
