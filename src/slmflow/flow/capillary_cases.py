@@ -1,0 +1,97 @@
+"""Capillary verification cases (VALIDATION.md, issue 3 §3): the static Ti-6Al-4V droplet. A minimal
+two-phase projection loop built from the flow pieces — VOF advection, height-function curvature,
+balanced-force CSF with the 2ρ/(ρ1 + ρ2) weighting of Eq. 8, explicit viscosity, MGPCG pressure — with
+no momentum advection (the velocities it measures are ~1e-4 of a cell per step). It is a verification
+driver, not the melt-pool solver.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..materials import load_material
+from .curvature import curvature
+from .multigrid import PressureSolver
+from .plic import volume_fraction_of
+from .projection import correct, divergence, face_density, viscous_component
+from .surface_tension import csf_face_forces
+from .vof import VOFAdvection
+
+#: Fraction of the capillary and viscous time-step limits used.
+STEP_SAFETY = 0.5
+#: Pressure solve tolerance (relative residual).
+PRESSURE_TOL = 1e-10
+
+
+def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
+    """Brackbill (1992): Δt ≤ √((ρ1 + ρ2) Δx³ / (4π σ))."""
+    return math.sqrt((rho1 + rho2) * h ** 3 / (4 * math.pi * sigma))
+
+
+def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.0, box_diameters: float = 2.4,
+                   material: str = "Ti6Al4V", rho2: float | None = None, density_weighting: bool = True,
+                   exact_curvature: bool = False) -> dict:
+    """A droplet of diameter D at rest in gas, centred off the grid's symmetry, run for t_end. Returns
+    the Laplace pressure (mean p inside r < R − 2Δx minus outside r > R + 2Δx) against 2σ/R, the largest
+    velocity seen, the volume error and the cost. exact_curvature puts κ = 2/R in every cut cell instead
+    of the height-function estimate (isolates the force balance from the curvature error)."""
+    mat = load_material(material).spec
+    rho1, sigma = mat.density_kg_per_m3[0].poly[0], mat.surface_tension_N_per_m
+    rho2 = mat.gas.density_kg_per_m3 if rho2 is None else rho2
+    mu1, mu2 = mat.viscosity_liquidus_Pa_s, mat.gas.viscosity_Pa_s
+    h, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
+    N = int(round(box_diameters * D_um / dx_um))
+    x = (np.arange(N) + 0.5) * h
+    c = (0.5 * N + 0.13) * h, (0.5 * N - 0.21) * h, (0.5 * N + 0.07) * h
+    r_of = lambda X, Y, Z: np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2)  # noqa: E731
+    f = volume_fraction_of(lambda X, Y, Z: R - r_of(X, Y, Z), 16, x, x, x, h, h, h)
+    vol0 = f.sum()
+    shape = f.shape
+    u, v, w = (np.zeros(tuple(n + (a == d) for a, n in enumerate(shape))) for d in range(3))
+    F = [np.zeros_like(a) for a in (u, v, w)]
+    visc = [np.zeros_like(a) for a in (u, v, w)]
+    kappa, div, p = np.empty(shape), np.empty(shape), np.zeros(shape)
+    adv = VOFAdvection(shape, (h, h, h))
+    dt_cap = capillary_dt(rho1, rho2, sigma, h)
+    t, t_end, steps, umax, iters = 0.0, t_end_us * 1e-6, 0, 0.0, 0
+    history = []
+    t0 = time.perf_counter()
+    while t < t_end * (1 - 1e-12):
+        rho_f = face_density(f, rho1, rho2)
+        mu = f * mu1 + (1 - f) * mu2
+        mu_f = face_density(mu, 1.0, 0.0)                      # mean μ of the two cells beside a face
+        nu_max = max(float((2.0 * m / r).max()) for m, r in zip(mu_f, rho_f))   # ≥ their larger μ / ρ_f
+        dt = STEP_SAFETY * min(dt_cap, h * h / (6 * nu_max))
+        dt = (t_end - t) / math.ceil((t_end - t) / dt - 1e-9)
+        curvature(f, h, kappa)
+        if exact_curvature:
+            kappa[~np.isnan(kappa)] = 2.0 / R
+        csf_face_forces(f, kappa, sigma, h, *F)
+        beta = tuple(1.0 / r for r in rho_f)
+        for a, (U, Fa, Va, ra, ba) in enumerate(zip((u, v, w), F, visc, rho_f, beta)):
+            viscous_component(U, mu, a, h, Va)
+            weight = 2.0 * ra / (rho1 + rho2) if density_weighting else 1.0   # Eq. 8: 2ρ/(ρ1 + ρ2)
+            U += dt * (Va + weight * Fa) * ba
+        divergence(u, v, w, h, div)
+        solver = PressureSolver(beta, h)
+        solver.solve(div / dt, p, tol=PRESSURE_TOL)
+        iters += solver.iterations
+        correct(u, v, w, p, *beta, dt, h)
+        adv.step(f, u, v, w, dt)
+        t += dt
+        steps += 1
+        history.append(max(float(np.abs(a).max()) for a in (u, v, w)))
+        umax = max(umax, history[-1])
+    wall = time.perf_counter() - t0
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    r = r_of(X, Y, Z)
+    dp = float(p[r < R - 2 * h].mean() - p[r > R + 2 * h].mean())
+    divergence(u, v, w, h, div)
+    return {"laplace_Pa": dp, "laplace_exact_Pa": 2 * sigma / R, "laplace_rel_error": dp / (2 * sigma / R) - 1,
+            "max_velocity_m_per_s": umax, "volume_rel_error": float(abs(f.sum() - vol0) / vol0),
+            "max_divergence_per_s": float(np.abs(div).max()), "steps": steps, "dt_s": t_end / steps,
+            "pressure_iterations_per_step": iters / steps, "wall_s": wall, "cells": f.size,
+            "laplace_number": sigma * rho1 * 2 * R / mu1 ** 2, "velocity_history": history}

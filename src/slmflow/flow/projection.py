@@ -1,0 +1,106 @@
+"""MAC-grid pieces of the fractional-step projection (paper Eq. 6): face densities from α1, the
+divergence of the face velocities, the pressure-gradient correction, and the viscous term.
+
+Layout: u (nx+1, ny, nz), v (nx, ny+1, nz), w (nx, ny, nz+1); walls are the box's faces (normal
+velocity 0, no slip). With β = 1/ρ_f on the faces, a step is
+
+    u* = uⁿ + Δt (viscous + face forces / ρ_f + g),  ∇·(β ∇p) = ∇·u*/Δt,  uⁿ⁺¹ = u* − Δt β ∇p.
+
+The viscous term here is ∇·(μ ∇u) per component, explicit, with μ = α1 μ1 + (1 − α1) μ2 in the cells, taken as is at the cell
+centres (the cells between two faces) and harmonically to the edges (four cells: a gas face beside
+a metal cell stays gas-like, so the explicit limit is set by the face's own fluid): enough for the capillary verification cases (Δt is capillary-limited there).
+The melt-pool solver needs the full stress ∇·(μ(∇u + ∇uᵀ)) implicit (solid-like μ up to 10^7.5 Pa s);
+that is not built yet.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ρ on the faces: α1 arithmetically averaged from the two cells (copied past the walls)."""
+    rho = alpha * rho1 + (1.0 - alpha) * rho2
+    out = []
+    for ax in range(3):
+        lo = np.concatenate([np.take(rho, [0], axis=ax), rho], axis=ax)
+        hi = np.concatenate([rho, np.take(rho, [-1], axis=ax)], axis=ax)
+        out.append(0.5 * (lo + hi))
+    return tuple(out)
+
+
+@njit(cache=True)
+def divergence(u, v, w, h, out):
+    nx, ny, nz = out.shape
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                out[i, j, k] = (u[i + 1, j, k] - u[i, j, k] + v[i, j + 1, k] - v[i, j, k] + w[i, j, k + 1] - w[i, j, k]) / h
+
+
+@njit(cache=True)
+def correct(u, v, w, p, bx, by, bz, dt, h):
+    """u −= Δt β ∂p on the interior faces (wall faces keep zero normal velocity)."""
+    nx, ny, nz = p.shape
+    c = dt / h
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                if i > 0:
+                    u[i, j, k] -= c * bx[i, j, k] * (p[i, j, k] - p[i - 1, j, k])
+                if j > 0:
+                    v[i, j, k] -= c * by[i, j, k] * (p[i, j, k] - p[i, j - 1, k])
+                if k > 0:
+                    w[i, j, k] -= c * bz[i, j, k] * (p[i, j, k] - p[i, j, k - 1])
+
+
+@njit(cache=True, inline="always")
+def _mu(mu, i, j, k):
+    nx, ny, nz = mu.shape
+    return mu[min(max(i, 0), nx - 1), min(max(j, 0), ny - 1), min(max(k, 0), nz - 1)]
+
+
+@njit(cache=True)
+def viscous_component(U, mu, axis, h, out):
+    """out = ∇·(μ ∇U) on the interior faces of the component U along axis (no slip at the walls: a
+    tangential neighbour past a wall is the mirror −U)."""
+    n0, n1, n2 = U.shape
+    out[:] = 0.0
+    inv = 1.0 / (h * h)
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                q = (i, j, k)[axis]
+                if q == 0 or q == U.shape[axis] - 1:
+                    continue                          # a wall face: normal velocity stays 0
+                c = U[i, j, k]
+                acc = 0.0
+                for b in range(3):
+                    for sgn in (-1, 1):
+                        a0, a1, a2 = i, j, k
+                        if b == 0:
+                            a0 += sgn
+                        elif b == 1:
+                            a1 += sgn
+                        else:
+                            a2 += sgn
+                        inside = 0 <= a0 < n0 and 0 <= a1 < n1 and 0 <= a2 < n2
+                        nb = U[a0, a1, a2] if inside else -c
+                        # μ between the two: along the axis, the cell between the faces; across it, the
+                        # edge shared by the two cells beside each face (mean of four cells)
+                        if b == axis:
+                            cc = [i, j, k]
+                            cc[axis] = q if sgn > 0 else q - 1
+                            m = _mu(mu, cc[0], cc[1], cc[2])
+                        else:
+                            m = 0.0
+                            for da in (-1, 0):
+                                for db in (0, 1) if sgn > 0 else (-1, 0):
+                                    cc = [i, j, k]
+                                    cc[axis] = q + da
+                                    cc[b] = (i, j, k)[b] + db
+                                    m += 1.0 / _mu(mu, cc[0], cc[1], cc[2])
+                            m = 4.0 / m
+                        acc += m * (nb - c)
+                out[i, j, k] = acc * inv
