@@ -14,6 +14,7 @@
     32–64³: E1, volume error, bounds, ns per cell and step → benchmarks/out/vof_cases.csv.
 (f) The pressure solve (flow/multigrid.py) on 180×100×55 at density ratio 4420:1, in plain 7-point
     stencil sweeps measured in the same run (target ≤ 50), cold and warm-started.
+(g) The static droplet (flow/capillary_cases.py) for its full 20 µs: Laplace pressure, spurious velocity.
 """
 
 from __future__ import annotations
@@ -81,14 +82,15 @@ def pressure_solve() -> None:
     """MGPCG on the paper's 180×100×55 grid: a Ti-6Al-4V plate with a melt-pool dimple under argon
     (ρ 4420 : 1), open top; cost of a cold and a warm-started solve in plain-stencil sweeps."""
     from slmflow.flow.multigrid import PressureSolver
-    from tests.physics.test_multigrid import face_beta
+    from slmflow.flow.projection import face_density
     shape, h = (180, 100, 55), 4e-6
     x, y, z = ((np.arange(n) + 0.5) * h for n in shape)
     X, Y, Z = np.meshgrid(x, y, z, indexing="ij")
     surface = 30 * h - 8 * h * np.exp(-((X - 0.6 * x[-1]) ** 2 + (Y - 0.5 * y[-1]) ** 2) / (15 * h) ** 2)
     rho = np.where(Z < surface, 4420.0, 1.0)
     t = time.perf_counter()
-    solver = PressureSolver(face_beta(rho), h, dirichlet=((False, False), (False, False), (False, True)))
+    beta = tuple(1.0 / r for r in face_density(rho, 1.0, 0.0))
+    solver = PressureSolver(beta, h, dirichlet=((False, False), (False, False), (False, True)))
     t_build = time.perf_counter() - t
     s = np.random.default_rng(0).normal(size=shape) / 1e-7
     p = np.zeros(shape)
@@ -107,6 +109,16 @@ def pressure_solve() -> None:
           f"{t_cold * 1e3:.0f} ms = {t_cold / t_sweep:.0f} plain-stencil sweeps (residual {rel:.1e}); warm start (source "
           f"changed 1 %) {it_warm} iterations {t_warm * 1e3:.0f} ms = {t_warm / t_sweep:.0f} sweeps (residual {rel2:.1e}); "
           f"one sweep {t_sweep * 1e3:.2f} ms; target ≤ 50 sweeps")
+
+
+def static_droplet_bench() -> None:
+    """The static Ti-6Al-4V droplet of issue 3 §3 for the full 20 µs: Laplace pressure and spurious velocity."""
+    from slmflow.flow.capillary_cases import static_droplet
+    r = static_droplet(t_end_us=20.0)
+    hist = r.pop("velocity_history")
+    print(f"  D = 40 µm, Δx = 4 µm, 20 µs ({r['steps']} steps, {r['wall_s']:.0f} s): Laplace error {r['laplace_rel_error']:+.2e} "
+          f"(target 2 %), max |u| {r['max_velocity_m_per_s']:.2e} m/s (target 1e-3), |u| at the end {hist[-1]:.2e} m/s, "
+          f"volume error {r['volume_rel_error']:.1e}")
 
 
 def speed_vs_error() -> None:
@@ -372,6 +384,8 @@ def main() -> None:
     powder_gas_and_seeds()
     print("(f) pressure Poisson solve (MGPCG)")
     pressure_solve()
+    print("(g) static droplet, 20 µs")
+    static_droplet_bench()
     print("(e) VOF advection: reversed vortex, Zalesak, LeVeque 3-D")
     vof_advection()
     print("(a) speed vs error: Eagar–Tsai grid ladder")

@@ -6,18 +6,14 @@ import numpy as np
 import pytest
 
 from slmflow.flow.multigrid import PressureSolver, apply_operator
+from slmflow.flow.projection import face_density
 
 RATIO = 4420.0
 
 
 def face_beta(rho: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """β = 1/ρ on faces from the arithmetic mean of the two cell densities (copied past the walls)."""
-    out = []
-    for ax in range(3):
-        lo = np.concatenate([np.take(rho, [0], axis=ax), rho], axis=ax)
-        hi = np.concatenate([rho, np.take(rho, [-1], axis=ax)], axis=ax)
-        out.append(2.0 / (lo + hi))
-    return tuple(out)
+    """β = 1/ρ on faces, ρ the mean of the two cells' (projection.face_density)."""
+    return tuple(1.0 / r for r in face_density(rho, 1.0, 0.0))
 
 
 def droplet_density(shape, ratio=RATIO):

@@ -1,3 +1,5 @@
-"""Melt-pool flow (paper §2.2): the pieces built so far — geometric VOF advection (vof.py, plic.py) and
-the variable-coefficient pressure multigrid (multigrid.py). The flow step that joins them with momentum,
-surface forces and Darcy damping is not built yet (`physics.flow` is refused by the config)."""
+"""Melt-pool flow (paper §2.2), under construction: geometric VOF advection (vof.py, plic.py), the
+pressure solver (multigrid.py), height-function curvature (curvature.py), balanced-force surface tension
+(surface_tension.py), MAC projection pieces (projection.py) and verification drivers (vof_cases.py,
+capillary_cases.py). The flow step of the melt stage that joins them with momentum advection, implicit
+viscosity, Marangoni, recoil and Darcy is not built yet (`physics.flow` is refused by the config)."""

@@ -33,35 +33,10 @@ COARSEST_CELLS = 64
 SMOOTH_SWEEPS = 2
 
 
-@njit(cache=True, parallel=True)
-def apply_operator(p, gx, gy, gz, out):
-    """out = A p (volume-integrated ∇·β∇p; boundary faces act on the cell alone)."""
-    nx, ny, nz = p.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
-                pc = p[i, j, k]
-                s = -(gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]) * pc
-                if i > 0:
-                    s += gx[i, j, k] * p[i - 1, j, k]
-                if i < nx - 1:
-                    s += gx[i + 1, j, k] * p[i + 1, j, k]
-                if j > 0:
-                    s += gy[i, j, k] * p[i, j - 1, k]
-                if j < ny - 1:
-                    s += gy[i, j + 1, k] * p[i, j + 1, k]
-                if k > 0:
-                    s += gz[i, j, k] * p[i, j, k - 1]
-                if k < nz - 1:
-                    s += gz[i, j, k + 1] * p[i, j, k + 1]
-                out[i, j, k] = s
-
-
 @njit(cache=True, inline="always")
-def _gs_cell(p, b, gx, gy, gz, i, j, k, nx, ny, nz):
+def _diag_and_neighbours(p, gx, gy, gz, i, j, k, nx, ny, nz):
+    """(Σ g over the six faces, Σ g p_neighbour over the faces that have a neighbour)."""
     d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
-    if d == 0.0:
-        return
     s = 0.0
     if i > 0:
         s += gx[i, j, k] * p[i - 1, j, k]
@@ -75,7 +50,25 @@ def _gs_cell(p, b, gx, gy, gz, i, j, k, nx, ny, nz):
         s += gz[i, j, k] * p[i, j, k - 1]
     if k < nz - 1:
         s += gz[i, j, k + 1] * p[i, j, k + 1]
-    p[i, j, k] = (s - b[i, j, k]) / d
+    return d, s
+
+
+@njit(cache=True, parallel=True)
+def apply_operator(p, gx, gy, gz, out):
+    """out = A p (volume-integrated ∇·β∇p; boundary faces act on the cell alone)."""
+    nx, ny, nz = p.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                d, s = _diag_and_neighbours(p, gx, gy, gz, i, j, k, nx, ny, nz)
+                out[i, j, k] = s - d * p[i, j, k]
+
+
+@njit(cache=True, inline="always")
+def _gs_cell(p, b, gx, gy, gz, i, j, k, nx, ny, nz):
+    d, s = _diag_and_neighbours(p, gx, gy, gz, i, j, k, nx, ny, nz)
+    if d != 0.0:
+        p[i, j, k] = (s - b[i, j, k]) / d
 
 
 @njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz"})
