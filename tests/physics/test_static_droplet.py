@@ -1,7 +1,8 @@
 """Static Ti-6Al-4V droplet (D = 40 µm, Δx = 4 µm, ρ2 = 1 kg/m³: density ratio 4420): the balanced-force
 surface tension holds a pressure jump with no flow to round-off when the curvature is exact, and with
-height-function curvature gives the Laplace pressure within 2 %. (The spurious velocity with
-height-function curvature is reported by `make bench`; it misses the issue's 1e-3 m/s target.)"""
+height-function curvature gives the Laplace pressure within 2 % after 1 µs. (Not asserted because it
+is not met: with height-function curvature the spurious velocity grows — 0.19 m/s after 1 µs, ~10 m/s
+at 20 µs against the issue's 1e-3 m/s; `make bench` (g) reports it.)"""
 
 import pytest
 

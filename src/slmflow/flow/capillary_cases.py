@@ -1,8 +1,8 @@
 """Capillary verification cases (VALIDATION.md, issue 3 §3): the static Ti-6Al-4V droplet. A minimal
 two-phase projection loop built from the flow pieces — VOF advection, height-function curvature,
 balanced-force CSF with the 2ρ/(ρ1 + ρ2) weighting of Eq. 8, explicit viscosity, MGPCG pressure — with
-no momentum advection (the velocities it measures are ~1e-4 of a cell per step). It is a verification
-driver, not the melt-pool solver.
+no momentum advection (right for a droplet at rest, wrong once spurious currents grow: they reach
+~0.1 cell per step by 20 µs). It is a verification driver, not the melt-pool solver.
 """
 
 from __future__ import annotations
