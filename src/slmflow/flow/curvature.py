@@ -10,7 +10,8 @@ h_xx, h_yy, h_xy their central differences (cell units),
 
 the same expression whichever side of the interface the metal is on (Popinet 2009, J. Comput. Phys.
 228:5838, without his adaptive stencils). A column is usable only if it crosses the interface once
-(metal at one end, gas at the other); where a stencil has an unusable column, κ is the mean of the
+(metal at one end, gas at the other); where the axis closest to the normal has an unusable column, the
+next closest is tried, and where none works κ is the mean of the
 neighbouring cut cells' valid values (none: 0, and the count is returned so a caller can see it).
 In a one-cell-thick slab the transverse direction contributes nothing, giving the 2-D curvature.
 """
@@ -67,14 +68,20 @@ def curvature(f, h, kappa):
                     continue
                 cut[i, j, k] = True
                 mx, my, mz = mycs_normal(f, i, j, k)
-                ax = abs(mx)
-                d = 0
-                if abs(my) > ax:
-                    ax = abs(my)
-                    d = 1
-                if abs(mz) > ax:
-                    d = 2
-                kappa[i, j, k] = _height_curvature(f, i, j, k, d, inv_h)
+                # axes by decreasing |m|: the next one is tried where the first has an unusable column
+                a0, a1, a2 = abs(mx), abs(my), abs(mz)
+                order = (0, 1, 2)
+                if a1 > a0 and a1 >= a2:
+                    order = (1, 0, 2) if a0 >= a2 else (1, 2, 0)
+                elif a2 > a0 and a2 > a1:
+                    order = (2, 0, 1) if a0 >= a1 else (2, 1, 0)
+                elif a2 > a1:
+                    order = (0, 2, 1)
+                for d in order:
+                    kd = _height_curvature(f, i, j, k, d, inv_h)
+                    if not math.isnan(kd):
+                        kappa[i, j, k] = kd
+                        break
     missing = 0
     fill = kappa.copy()
     for i in range(nx):
