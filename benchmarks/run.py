@@ -105,10 +105,14 @@ def pressure_solve() -> None:
     a, out = np.random.rand(*shape), np.zeros(shape)
     laplacian_sweep(a, out)
     t_sweep = min(_timed(lambda: laplacian_sweep(a, out)) for _ in range(20))
+    p6 = np.zeros(shape)
+    t = time.perf_counter()
+    solver.solve(s, p6, tol=1e-6)
+    t_6, it_6 = time.perf_counter() - t, solver.iterations
     print(f"  180×100×55, ρ 4420:1, open top: build {t_build * 1e3:.0f} ms; cold solve to 1e-10 in {it_cold} iterations "
           f"{t_cold * 1e3:.0f} ms = {t_cold / t_sweep:.0f} plain-stencil sweeps (residual {rel:.1e}); warm start (source "
           f"changed 1 %) {it_warm} iterations {t_warm * 1e3:.0f} ms = {t_warm / t_sweep:.0f} sweeps (residual {rel2:.1e}); "
-          f"one sweep {t_sweep * 1e3:.2f} ms; target ≤ 50 sweeps")
+          f"to 1e-6 (cold): {it_6} iterations {t_6 / t_sweep:.0f} sweeps; one sweep {t_sweep * 1e3:.2f} ms; target ≤ 50 sweeps")
 
 
 def static_droplet_bench() -> None:
