@@ -82,14 +82,14 @@ def pressure_solve() -> None:
     """MGPCG on the paper's 180×100×55 grid: a Ti-6Al-4V plate with a melt-pool dimple under argon
     (ρ 4420 : 1), open top; cost of a cold and a warm-started solve in plain-stencil sweeps."""
     from slmflow.flow.multigrid import PressureSolver
-    from slmflow.flow.projection import face_density
+    from slmflow.flow.projection import face_mean
     shape, h = (180, 100, 55), 4e-6
     x, y, z = ((np.arange(n) + 0.5) * h for n in shape)
     X, Y, Z = np.meshgrid(x, y, z, indexing="ij")
     surface = 30 * h - 8 * h * np.exp(-((X - 0.6 * x[-1]) ** 2 + (Y - 0.5 * y[-1]) ** 2) / (15 * h) ** 2)
     rho = np.where(Z < surface, 4420.0, 1.0)
     t = time.perf_counter()
-    beta = tuple(1.0 / r for r in face_density(rho, 1.0, 0.0))
+    beta = tuple(1.0 / r for r in face_mean(rho))
     solver = PressureSolver(beta, h, dirichlet=((False, False), (False, False), (False, True)))
     t_build = time.perf_counter() - t
     s = np.random.default_rng(0).normal(size=shape) / 1e-7

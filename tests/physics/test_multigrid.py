@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from slmflow.flow.multigrid import PressureSolver, apply_operator
-from slmflow.flow.projection import face_density
+from slmflow.flow.projection import face_mean
 
 RATIO = 4420.0
 
 
 def face_beta(rho: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """β = 1/ρ on faces, ρ the mean of the two cells' (projection.face_density)."""
-    return tuple(1.0 / r for r in face_density(rho, 1.0, 0.0))
+    """β = 1/ρ on faces, ρ the mean of the two cells' (projection.face_mean)."""
+    return tuple(1.0 / r for r in face_mean(rho))
 
 
 def droplet_density(shape, ratio=RATIO):

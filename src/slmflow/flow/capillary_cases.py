@@ -16,7 +16,7 @@ from ..materials import load_material
 from .curvature import curvature
 from .multigrid import PressureSolver
 from .plic import volume_fraction_of
-from .projection import correct, divergence, face_density, viscous_component
+from .projection import correct, divergence, face_density, face_mean, viscous_component
 from .surface_tension import csf_face_forces
 from .vof import VOFAdvection
 
@@ -24,6 +24,10 @@ from .vof import VOFAdvection
 STEP_SAFETY = 0.5
 #: Pressure solve tolerance (relative residual).
 PRESSURE_TOL = 1e-10
+#: The droplet's centre sits this far (in cells) from the box centre, off the grid's symmetry planes.
+CENTRE_OFFSET_CELLS = (0.13, -0.21, 0.07)
+#: Explicit diffusion in 3-D is stable for Δt ≤ Δx² / (2 · 3 · ν).
+EXPLICIT_DIFFUSION_DENOMINATOR = 6.0
 
 
 def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
@@ -45,7 +49,7 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     h, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
     N = int(round(box_diameters * D_um / dx_um))
     x = (np.arange(N) + 0.5) * h
-    c = (0.5 * N + 0.13) * h, (0.5 * N - 0.21) * h, (0.5 * N + 0.07) * h
+    c = tuple((0.5 * N + o) * h for o in CENTRE_OFFSET_CELLS)
     r_of = lambda X, Y, Z: np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2)  # noqa: E731
     f = volume_fraction_of(lambda X, Y, Z: R - r_of(X, Y, Z), 16, x, x, x, h, h, h)
     vol0 = f.sum()
@@ -62,9 +66,9 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     while t < t_end * (1 - 1e-12):
         rho_f = face_density(f, rho1, rho2)
         mu = f * mu1 + (1 - f) * mu2
-        mu_f = face_density(mu, 1.0, 0.0)                      # mean μ of the two cells beside a face
+        mu_f = face_mean(mu)
         nu_max = max(float((2.0 * m / r).max()) for m, r in zip(mu_f, rho_f))   # ≥ their larger μ / ρ_f
-        dt = STEP_SAFETY * min(dt_cap, h * h / (6 * nu_max))
+        dt = STEP_SAFETY * min(dt_cap, h * h / (EXPLICIT_DIFFUSION_DENOMINATOR * nu_max))
         dt = (t_end - t) / math.ceil((t_end - t) / dt - 1e-9)
         curvature(f, h, kappa)
         if exact_curvature:

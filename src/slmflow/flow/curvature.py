@@ -31,9 +31,9 @@ COLUMN_HALF = 3
 
 
 @njit(cache=True)
-def _height_curvature(f, i, j, k, d, inv_h):
-    """κ from the 3×3 columns along d around (i, j, k); NaN if a column does not cross the interface."""
-    H = np.empty((3, 3))
+def _height_curvature(f, i, j, k, d, inv_h, H):
+    """κ from the 3×3 columns along d around (i, j, k); NaN if a column does not cross the interface.
+    H is a 3×3 scratch array for the heights."""
     for a in range(-1, 2):
         for b in range(-1, 2):
             s = 0.0
@@ -60,6 +60,7 @@ def curvature(f, h, kappa):
     kappa[:] = math.nan
     inv_h = 1.0 / h
     cut = np.zeros(f.shape, np.bool_)
+    H = np.empty((3, 3))
     for i in range(nx):
         for j in range(ny):
             for k in range(nz):
@@ -78,7 +79,7 @@ def curvature(f, h, kappa):
                 elif a2 > a1:
                     order = (0, 2, 1)
                 for d in order:
-                    kd = _height_curvature(f, i, j, k, d, inv_h)
+                    kd = _height_curvature(f, i, j, k, d, inv_h, H)
                     if not math.isnan(kd):
                         kappa[i, j, k] = kd
                         break

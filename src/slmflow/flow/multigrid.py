@@ -167,10 +167,8 @@ def _prolong_add(ec, e):
 
 
 def _coarse_widths(w: np.ndarray) -> np.ndarray:
-    n = (w.size + 1) // 2
-    out = np.zeros(n)
-    np.add.at(out, np.arange(w.size) // 2, w)
-    return out
+    """Widths of the merged cells along one direction."""
+    return _pair_sum(w, 0)
 
 
 def _conductance(ba: np.ndarray, widths: np.ndarray, axis: int, dirichlet: tuple[bool, bool]) -> np.ndarray:
@@ -194,7 +192,7 @@ def _pair_sum(x: np.ndarray, axis: int) -> np.ndarray:
     """Sum neighbouring pairs along axis (the last entry alone when the count is odd)."""
     out = np.take(x, np.arange(0, x.shape[axis], 2), axis=axis).copy()
     odd = np.take(x, np.arange(1, x.shape[axis], 2), axis=axis)
-    sl = [slice(None)] * 3
+    sl = [slice(None)] * x.ndim
     sl[axis] = slice(0, odd.shape[axis])
     out[tuple(sl)] += odd
     return out
@@ -250,7 +248,6 @@ class PressureSolver:
             widths = [_coarse_widths(w) for w in widths]
         self._coarse_inverse()
         self.iterations = 0
-        self.cycles = 0
 
     def _coarse_inverse(self):
         lev = self.levels[-1]
@@ -286,7 +283,6 @@ class PressureSolver:
 
     def _precondition(self, rho: np.ndarray, z: np.ndarray) -> None:
         """z = M⁻¹ rho for K = −A (positive semi-definite): one V-cycle on A z = −rho."""
-        self.cycles += 1
         self._vcycle(0, -rho, z)
 
     def solve(self, s: np.ndarray, p: np.ndarray, tol: float = 1e-10, max_iter: int = 200) -> float:

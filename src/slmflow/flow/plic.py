@@ -14,10 +14,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 #: |m| components below this count as zero (axis-aligned planes) in the case split of the volume formula.
 TINY = 1e-14
+#: plane_alpha: stop when the volume matches to this, or the bracket on α is this narrow (× |m|₁) ...
+ALPHA_VOLUME_TOL = 1e-15
+ALPHA_BRACKET_TOL = 1e-16
+#: ... within this many iterations; the derivative dV/dα is a central difference over this step (× |m|₁).
+ALPHA_MAX_ITER = 100
+ALPHA_DIFF_STEP = 1e-7
 
 
 @njit(cache=True, inline="always")
@@ -75,21 +82,21 @@ def plane_alpha(mx, my, mz, f):
     lo = min(mx, 0.0) + min(my, 0.0) + min(mz, 0.0)
     hi = max(mx, 0.0) + max(my, 0.0) + max(mz, 0.0)
     a = lo + f * (hi - lo)
-    for _ in range(100):
+    for _ in range(ALPHA_MAX_ITER):
         v = plane_volume(mx, my, mz, a) - f
-        if abs(v) < 1e-15:
+        if abs(v) < ALPHA_VOLUME_TOL:
             break
         if v > 0.0:
             hi = a
         else:
             lo = a
-        # dV/dα = (area of the cut) / |m|₂-ish: estimate by a secant over a small step, fall back to bisection
-        h = 1e-7 * (abs(mx) + abs(my) + abs(mz))
+        # Newton with dV/dα from a central difference, kept inside the bracket (else bisection)
+        h = ALPHA_DIFF_STEP * (abs(mx) + abs(my) + abs(mz))
         dv = (plane_volume(mx, my, mz, a + h) - plane_volume(mx, my, mz, a - h)) / (2.0 * h)
         an = a - v / dv if dv > 0.0 else 0.5 * (lo + hi)
         if not (lo < an < hi):
             an = 0.5 * (lo + hi)
-        if hi - lo < 1e-16 * (abs(mx) + abs(my) + abs(mz)):
+        if hi - lo < ALPHA_BRACKET_TOL * (abs(mx) + abs(my) + abs(mz)):
             break
         a = an
     return a
@@ -191,7 +198,6 @@ def volume_fraction_of(phi, nsub: int, x, y, z, dx, dy, dz):
     """Cell metal fractions of the region phi(x, y, z) ≥ 0 (numpy, for initial conditions): phi must be
     1-Lipschitz (a signed distance, or a min/max of them), so a cell whose centre value exceeds half its
     diagonal is pure; cut cells are sampled with nsub³ points. x, y, z are 1-D arrays of cell centres."""
-    import numpy as np
     X, Y, Z = np.meshgrid(x, y, z, indexing="ij")
     p = phi(X, Y, Z)
     f = (p >= 0).astype(float)

@@ -19,15 +19,20 @@ import numpy as np
 from numba import njit
 
 
-def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """ρ on the faces: α1 arithmetically averaged from the two cells (copied past the walls)."""
-    rho = alpha * rho1 + (1.0 - alpha) * rho2
+def face_mean(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A cell field on the x, y, z faces: the mean of the two cells beside each face (a wall face takes
+    its one cell's value)."""
     out = []
     for ax in range(3):
-        lo = np.concatenate([np.take(rho, [0], axis=ax), rho], axis=ax)
-        hi = np.concatenate([rho, np.take(rho, [-1], axis=ax)], axis=ax)
+        lo = np.concatenate([np.take(q, [0], axis=ax), q], axis=ax)
+        hi = np.concatenate([q, np.take(q, [-1], axis=ax)], axis=ax)
         out.append(0.5 * (lo + hi))
     return tuple(out)
+
+
+def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ρ on the faces from the cells' ρ = α1 ρ1 + (1 − α1) ρ2 (face_mean)."""
+    return face_mean(alpha * rho1 + (1.0 - alpha) * rho2)
 
 
 @njit(cache=True)
@@ -61,6 +66,16 @@ def _mu(mu, i, j, k):
     return mu[min(max(i, 0), nx - 1), min(max(j, 0), ny - 1), min(max(k, 0), nz - 1)]
 
 
+@njit(cache=True, inline="always")
+def _shift(i, j, k, axis, d):
+    """(i, j, k) moved by d along axis."""
+    if axis == 0:
+        return i + d, j, k
+    if axis == 1:
+        return i, j + d, k
+    return i, j, k + d
+
+
 @njit(cache=True)
 def viscous_component(U, mu, axis, h, out):
     """out = ∇·(μ ∇U) on the interior faces of the component U along axis (no slip at the walls: a
@@ -75,32 +90,26 @@ def viscous_component(U, mu, axis, h, out):
                 if q == 0 or q == U.shape[axis] - 1:
                     continue                          # a wall face: normal velocity stays 0
                 c = U[i, j, k]
+                # the cells beside this face along the axis: lo = index q − 1, hi = index q
+                li, lj, lk = _shift(i, j, k, axis, -1)
                 acc = 0.0
                 for b in range(3):
                     for sgn in (-1, 1):
-                        a0, a1, a2 = i, j, k
-                        if b == 0:
-                            a0 += sgn
-                        elif b == 1:
-                            a1 += sgn
-                        else:
-                            a2 += sgn
+                        a0, a1, a2 = _shift(i, j, k, b, sgn)
                         inside = 0 <= a0 < n0 and 0 <= a1 < n1 and 0 <= a2 < n2
                         nb = U[a0, a1, a2] if inside else -c
-                        # μ between the two: along the axis, the cell between the faces; across it, the
-                        # edge shared by the two cells beside each face (mean of four cells)
                         if b == axis:
-                            cc = [i, j, k]
-                            cc[axis] = q if sgn > 0 else q - 1
-                            m = _mu(mu, cc[0], cc[1], cc[2])
+                            # μ of the cell between the two faces
+                            m = _mu(mu, i, j, k) if sgn > 0 else _mu(mu, li, lj, lk)
                         else:
-                            m = 0.0
-                            for da in (-1, 0):
-                                for db in (0, 1) if sgn > 0 else (-1, 0):
-                                    cc = [i, j, k]
-                                    cc[axis] = q + da
-                                    cc[b] = (i, j, k)[b] + db
-                                    m += 1.0 / _mu(mu, cc[0], cc[1], cc[2])
-                            m = 4.0 / m
+                            # the edge shared with the neighbour across b: harmonic mean of the four
+                            # cells around it (the two beside this face and the two beside the next)
+                            o = 0 if sgn > 0 else -1
+                            c0 = _shift(i, j, k, b, o)
+                            c1 = _shift(i, j, k, b, o + 1)
+                            c2 = _shift(li, lj, lk, b, o)
+                            c3 = _shift(li, lj, lk, b, o + 1)
+                            m = 4.0 / (1.0 / _mu(mu, c0[0], c0[1], c0[2]) + 1.0 / _mu(mu, c1[0], c1[1], c1[2])
+                                       + 1.0 / _mu(mu, c2[0], c2[1], c2[2]) + 1.0 / _mu(mu, c3[0], c3[1], c3[2]))
                         acc += m * (nb - c)
                 out[i, j, k] = acc * inv

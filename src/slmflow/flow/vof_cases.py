@@ -18,8 +18,10 @@ import numpy as np
 from .plic import volume_fraction_of
 from .vof import MAX_SWEEP_COURANT, VOFAdvection
 
-#: Sub-samples per direction of a cut cell in the initial fractions.
+#: Sub-samples per direction of a cut cell in the initial fractions (2-D; 3-D uses half, 8³ per cell).
 INIT_SUBSAMPLES = 16
+#: Largest time step of the reversed-vortex and LeVeque cases (VALIDATION.md / Basilisk: Δt ≤ 0.1).
+DT_MAX = 0.1
 
 
 def _steps(T: float, dt_max: float, umax_over, h: float):
@@ -81,7 +83,7 @@ def reversed_vortex(N: int, T: float = 15.0) -> dict:
         s = math.sin(om * t)
         return s * u1, s * v1, w
 
-    return _run(f, vel, T, 0.1, lambda a, b: umax * _peak(math.sin, om * a, om * b, peaks), h, (N, N, 1))
+    return _run(f, vel, T, DT_MAX, lambda a, b: umax * _peak(math.sin, om * a, om * b, peaks), h, (N, N, 1))
 
 
 def zalesak(N: int) -> dict:
@@ -103,7 +105,8 @@ def zalesak(N: int) -> dict:
     v = ((psi[1:, :] - psi[:-1, :]) / h)[:, :, None]
     w = np.zeros((N, N, 2))
     umax = max(np.abs(u).max(), np.abs(v).max())
-    return _run(f, lambda t: (u, v, w), 1.0, 1.0, lambda a, b: umax, h, (N, N, 1))
+    turn = 1.0                                       # period of one rotation; Δt set by the Courant limit alone
+    return _run(f, lambda t: (u, v, w), turn, turn, lambda a, b: umax, h, (N, N, 1))
 
 
 def leveque(N: int, T: float = 3.0) -> dict:
@@ -130,4 +133,4 @@ def leveque(N: int, T: float = 3.0) -> dict:
         g = math.cos(om * t)
         return g * u1, g * v1, g * w1
 
-    return _run(f, vel, T, 0.1, lambda a, b: umax * _peak(math.cos, om * a, om * b, peaks), h, (N, N, N))
+    return _run(f, vel, T, DT_MAX, lambda a, b: umax * _peak(math.cos, om * a, om * b, peaks), h, (N, N, N))

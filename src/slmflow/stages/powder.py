@@ -21,7 +21,7 @@ from tqdm import tqdm
 from ..config import UM, US, PowderScene
 from ..dem import bed
 from ..dem.engine import DEM, Particles, stable_dt
-from ..dem.walls import Roller, box_planes, plane
+from ..dem.walls import NO_ROLLER, Roller, box_planes, plane
 from ..errors import InputError, NumericalError
 from ..io.checkpoint import global_attrs, read_checkpoint, write_checkpoint
 from ..materials import load_material
@@ -279,7 +279,7 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
         run.peak_ke = max(run.peak_ke, dem.kinetic_energy())
         bar.update(k)
     bar.close()
-    dem.roller = np.zeros(8)
+    dem.roller = NO_ROLLER.copy()
     run.after_step = drain
     run.settle("layer: settle new layer")
     run.after_step = None
