@@ -88,25 +88,49 @@ class Scan(_Section):
 class Physics(_Section):
     """Which terms of the model are built (off means absent: a term switched off is never run)."""
 
-    flow: bool = Field(False, description="melt-pool flow (VOF Navier–Stokes, Eq. 6, 8, 10) — not yet implemented")
-    surface_tension: bool = Field(False, description="surface tension (Eq. 8) — needs flow, not yet implemented")
-    marangoni: bool = Field(False, description="Marangoni stress (Eq. 8) — needs flow, not yet implemented")
-    recoil: bool = Field(False, description="recoil pressure (Eq. 8) — needs flow, not yet implemented")
-    darcy: bool = Field(False, description="Darcy mushy-zone damping (Eq. 8) — needs flow, not yet implemented")
+    flow: bool = Field(False, description="melt-pool flow: two-phase VOF Navier–Stokes (Eq. 6, 8, 10) with the advection of Eq. 11, "
+                       "solved only in the active region round the melt (see the flow section)")
+    surface_tension: bool = Field(True, description="surface tension (Eq. 8, balanced-force CSF with height-function curvature); used only with flow")
+    marangoni: bool = Field(True, description="Marangoni stress dσ/dT (Eq. 8); used only with flow")
+    recoil: bool = Field(True, description="recoil pressure 0.54 p_sat (Eq. 8); used only with flow")
+    darcy: bool = Field(True, description="Darcy mushy-zone damping (Eq. 8, K_c and C_k in the flow section); used only with flow")
     evaporation: bool = Field(True, description="evaporative heat loss at the metal surface (Eq. 11, last term)")
     radiation: bool = Field(True, description="radiative heat loss at the metal surface (Eq. 11)")
     convection: bool = Field(True, description="convective heat loss at the metal surface (Eq. 11)")
     powder: bool = Field(False, description="powder particles from a pack/layer checkpoint — not yet implemented")
 
-    NOT_IMPLEMENTED: ClassVar[tuple[str, ...]] = ("flow", "surface_tension", "marangoni", "recoil", "darcy", "powder")
+    NOT_IMPLEMENTED: ClassVar[tuple[str, ...]] = ("powder",)
 
     @model_validator(mode="after")
     def _implemented(self) -> "Physics":
         for key in self.NOT_IMPLEMENTED:
             if getattr(self, key):
                 raise ValueError(f"{key} = true is not implemented in this version of slmflow; allowed: false "
-                                 f"(implemented terms: evaporation, radiation, convection)")
+                                 f"(implemented terms: flow, surface_tension, marangoni, recoil, darcy, evaporation, "
+                                 f"radiation, convection)")
         return self
+
+    @property
+    def flow_terms(self) -> list[str]:
+        """The flow terms that are built: none without flow."""
+        if not self.flow:
+            return []
+        return ["advection", "viscosity", "gravity"] + [k for k in ("surface_tension", "marangoni", "recoil", "darcy")
+                                                         if getattr(self, k)]
+
+
+class Flow(_Section):
+    """Numerics and constants of the melt-pool flow (used only with physics.flow)."""
+
+    darcy_Kc_kg_per_m3_s: float = Field(1e13, gt=0, description="Darcy permeability coefficient K_c (Eq. 8) [kg m⁻³ s⁻¹]; the paper "
+                                        "gives none. A solid seeps at ≈ ∇p C_k/K_c under the melt's pressure: measured beside a "
+                                        "Marangoni-driven melt, 1.6e-6 m/s at 1e10, 1.6e-8 at 1e12, 1.8e-9 at 1e13 (issue 3 asks ≤ 1e-8)")
+    darcy_Ck: float = Field(1e-3, gt=0, description="C_k of Eq. 8, which keeps the Darcy term finite in solid metal [-]")
+    active_band_cells: int = Field(4, ge=1, description="cells added on every side of the bounding box of the melt to form the active region")
+    active_margin_K: float = Field(50.0, ge=0, description="metal within this of the solidus counts as melt for the active region [K]")
+    pressure_tol: float = Field(1e-8, gt=0, lt=1, description="relative residual of the pressure solve [-]")
+    viscous_tol: float = Field(1e-10, gt=0, lt=1, description="relative residual of the implicit viscous solve [-]")
+    gravity_m_per_s2: float = Field(9.81, ge=0, description="gravity along −z [m/s²]")
 
 
 class Environment(_Section):
@@ -125,6 +149,8 @@ class Numerics(_Section):
     checkpoint_every_us: float = Field(..., gt=0, description="interval between stored snapshots and restart points [µs]")
     diagnostics_every_us: float | None = Field(None, gt=0, description="interval of the diagnostics time series [µs]; null = checkpoint_every_us/10")
     threads: int = Field(0, ge=0, description="Numba threads; 0 = all cores")
+    dt_max_us: float | None = Field(None, gt=0, description="largest time step requested [µs]; the controller cuts it to the "
+                                    "smallest stable limit of the active terms × cfl; null = the limits alone")
 
 
 class Scene(_Section):
@@ -136,6 +162,7 @@ class Scene(_Section):
     scan: Scan
     physics: Physics = Physics()
     environment: Environment = Environment()
+    flow: Flow = Flow()
     numerics: Numerics
 
     @model_validator(mode="after")

@@ -11,7 +11,9 @@ with the optical depth τ makes partially filled cells and gas gaps (α' = 0 abs
 count towards depth) consistent with the energy it deposits. γ(T) blends γ1 (powder) and γ2 (molten
 surface, four cells absorb 99 %) by Eq. 13. What would pass through the domain bottom is redistributed
 down the column in proportion to f_k (the plate below is opaque), so the grid absorbs exactly
-absorptivity × P whenever the beam lies inside it (energy audit, tested).
+absorptivity × P whenever the beam lies inside it (energy audit, tested). A column that holds less than
+one cell of metal in all (a depression drilled through the plate by the flow) is not an opaque plate:
+there the transmitted part leaves through the bottom and is not absorbed.
 
 The beam radius at height z follows Eq. 12's divergence term R(z)² = R0² + (λ(z − z_f)/(πR0))²,
 evaluated at the top of the bed.
@@ -118,6 +120,11 @@ def _tophat_columns(xf, yf, dx, X, Y, R, power, nsub, i0, i1, j0, j1, out):
     return absorbed
 
 
+#: Cells with less metal than this are gas to the beam: the round-off residue a moving interface leaves
+#: behind (|α1| ~ 1e-16) must not take a column's whole power when the column holds no real metal.
+METAL_MIN = 1e-12
+
+
 @njit(cache=True, inline="always")
 def _gamma(T, g1, g2, cw, mid):
     """γ(T) of Eq. 13: γ1 + (γ2 − γ1)/2·[1 + erf(4/(T_LV − T_l)·(T − (T_LV + T_l)/2))]."""
@@ -139,17 +146,21 @@ def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tl
             if P == 0.0:
                 continue
             tau = 0.0
+            depth = 0.0
             for k in range(nz - 1, -1, -1):
-                if a[k, j, i] != 0.0:
+                if a[k, j, i] > METAL_MIN:
                     tau += _gamma(T[k, j, i], g1, g2, cw, mid) * a[k, j, i] * dz
+                    depth += a[k, j, i]
             if tau == 0.0:
                 continue
-            norm = P / (1.0 - math.exp(-tau))
+            # the plate below is opaque: what would pass the bottom is redistributed — unless the column
+            # holds less than one cell of metal (a depression drilled through), then it passes through
+            norm = P / (1.0 - math.exp(-tau)) if depth >= 1.0 else P
             tau = 0.0
             e_top = 1.0
             for k in range(nz - 1, -1, -1):
                 ak = a[k, j, i]
-                if ak == 0.0:
+                if ak <= METAL_MIN:
                     continue
                 tau += _gamma(T[k, j, i], g1, g2, cw, mid) * ak * dz
                 e_bot = math.exp(-tau)

@@ -1,5 +1,5 @@
 """The melting-stage model: state, active terms and the step, in the order of the paper's solution
-procedure (§2.3), for what this version builds (bare plate, no flow, no powder).
+procedure (§2.3), for what this version builds (bare plate, conduction or conduction + flow, no powder).
 
 The model knows nothing of files; stages/melt.py drives it and writes checkpoints.
 """
@@ -17,6 +17,7 @@ from .grid import Grid, metal_fraction_plate
 from .laser import LaserSource
 from .materials import Material, PropertyTables, build_tables, load_material
 from .surface_losses import SurfaceLosses
+from .flow.melt_flow import MeltFlow
 from .thermal import Conduction
 
 
@@ -27,6 +28,7 @@ class Tally:
     absorbed: float = 0.0
     lost: dict[str, float] = field(default_factory=dict)
     boundary: float = 0.0
+    dissipated: float = 0.0
 
     @property
     def lost_total(self) -> float:
@@ -43,9 +45,13 @@ class MeltModel:
     3. surface losses at Tⁿ: convection, radiation, evaporation (Eq. 11), each only when switched on
     4. conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11)
     5. Dirichlet cells (verification cases only) reset; the heat they took is booked as boundary heat
-    6. — VOF advection and Navier–Stokes (Eq. 6, 8, 10; physics.flow)
+    6. flow on the active region (physics.flow; flow/melt_flow.py, order in flow/solver.py): Navier–Stokes
+       with the active surface terms, VOF advection of α1 and advection of the enthalpy with the same
+       fluxes (Eq. 6, 8, 10, 11); the interface-dependent terms (losses) follow the new α1. No flow step
+       runs while nothing is molten.
 
-    The stable time step is the minimum over the active terms' own limits, times numerics.cfl.
+    The stable time step is the minimum over the active terms' own limits, times numerics.cfl, and at most
+    numerics.dt_max_us.
     """
 
     def __init__(self, scene: Scene, *, material: Material | None = None, tables: PropertyTables | None = None,
@@ -67,6 +73,7 @@ class MeltModel:
         self.losses = SurfaceLosses(scene, self.material, self.tables, self.alpha, self.grid.dx)
         self.fixed = None if fixed is None else np.flatnonzero(fixed.ravel())
         self.tally = Tally(lost={n: 0.0 for n in self.losses.names})
+        self.flow = MeltFlow(scene, self.material, self.tables, self.grid.shape, self.grid.dx) if scene.physics.flow else None
         self.time = 0.0
         self.steps = 0
         self.last_power = 0.0
@@ -74,11 +81,21 @@ class MeltModel:
     # ------------------------------------------------------------------------------------------
     @property
     def active_terms(self) -> list[str]:
-        return ["laser", *self.losses.names, "conduction"]
+        return ["laser", *self.losses.names, "conduction", *self.scene.physics.flow_terms]
+
+    def limits(self) -> dict[str, float]:
+        """Each active term's stable time step [s], before the cfl factor (the flow's only while it runs)."""
+        out = {"conduction": self.conduction.max_dt()}
+        if self.flow is not None:
+            self.flow.find_box(self.alpha, self.T)
+            out.update(self.flow.limits())
+        return out
 
     def stable_dt(self) -> float:
-        """min over the active terms' limits × cfl [s] (conduction is the only one with a limit so far)."""
-        return self.scene.numerics.cfl * self.conduction.max_dt()
+        """min over the active terms' limits × cfl [s], capped by numerics.dt_max_us."""
+        dt = self.scene.numerics.cfl * min(self.limits().values())
+        cap = self.scene.numerics.dt_max_us
+        return dt if cap is None else min(dt, cap * 1e-6)
 
     def stored_energy(self) -> float:
         """Σ h·V [J] (enthalpy relative to the property tables' T_min)."""
@@ -107,6 +124,13 @@ class MeltModel:
                 f"material table [{self.tables.T0:g}, {self.tables.T_max:g}] K or became non-finite in {bad} cells "
                 f"(dt = {dt:.3e} s, stable limit {self.stable_dt():.3e} s)")
         self.T = T_new
+        if self.flow is not None:
+            if self.flow.box is None or self.steps == 0:
+                self.flow.find_box(self.alpha, self.T)
+            if self.flow.box is not None:
+                self.tally.dissipated += self.flow.step(self.alpha, self.T, h, dt)
+                self.conduction.prepare(self.T)
+                self.losses.update(self.alpha)
         self.time += dt
         self.steps += 1
 

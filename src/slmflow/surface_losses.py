@@ -97,6 +97,11 @@ class SurfaceLosses:
             self.terms.append(("evaporation", evaporation_loss,
                                (LvM, env.pressure_Pa, s.molar_mass_kg_per_mol, s.boiling_K) + common))
 
+    def update(self, alpha: np.ndarray) -> None:
+        """Follow a moved interface (the flow changed α')."""
+        self.idx, self.grad = interface_density(alpha, np.cbrt(self.vol))
+        self.alpha = alpha
+
     @property
     def names(self) -> list[str]:
         return [n for n, _, _ in self.terms]

@@ -15,7 +15,7 @@ from ..conftest import ROOT, run_cli
 def _bad(d, path, value):
     node = d
     for p in path[:-1]:
-        node = node[p]
+        node = node.setdefault(p, {})
     node[path[-1]] = value
     return d
 
@@ -28,8 +28,9 @@ def _bad(d, path, value):
     (("domain", "cell_um"), 20, "domain.cell_um = 20"),        # coarser than R0/4 = 10
     (("scan", "length_um"), 500, "leaves the domain"),
     (("scan", "start_um"), [60, 400], "leave the domain"),
-    (("physics", "flow"), True, "flow = true is not implemented"),
-    (("physics", "marangoni"), True, "marangoni = true is not implemented"),
+    (("physics", "powder"), True, "powder = true is not implemented"),
+    (("flow", "darcy_Ck"), 0, "flow.darcy_Ck = 0"),
+    (("numerics", "dt_max_us"), -1, "numerics.dt_max_us = -1"),
 ])
 def test_invalid_scene_names_key(small_scene_dict, path, value, needle):
     with pytest.raises(InputError) as e:

@@ -166,6 +166,28 @@ def _prolong_add(ec, e):
                 e[i, j, k] += ec[i // 2, j // 2, k // 2]
 
 
+#: Grids smaller than this run the serial copies of the kernels: a parallel launch costs more than the
+#: work on a coarse level or a small active region (measured ~0.5 ms per call on 2 cores).
+PARALLEL_MIN_CELLS = 32768
+_apply_serial = njit(cache=True)(apply_operator.py_func)
+_rbgs_serial = njit(cache=True, fastmath={"contract", "arcp", "nsz"})(_rbgs.py_func)
+_prolong_serial = njit(cache=True)(_prolong_add.py_func)
+
+
+_dot_serial = njit(cache=True)(_dot.py_func)
+_mean_after_serial = njit(cache=True)(_mean_after.py_func)
+_cg_update_serial = njit(cache=True)(_cg_update.py_func)
+_direction_serial = njit(cache=True)(_direction.py_func)
+
+
+def _apply(p, g, out):
+    (apply_operator if p.size >= PARALLEL_MIN_CELLS else _apply_serial)(p, *g, out)
+
+
+def _smooth(p, b, g, color):
+    (_rbgs if p.size >= PARALLEL_MIN_CELLS else _rbgs_serial)(p, b, *g, color)
+
+
 def _coarse_widths(w: np.ndarray) -> np.ndarray:
     """Widths of the merged cells along one direction."""
     return _pair_sum(w, 0)
@@ -257,7 +279,7 @@ class PressureSolver:
         col = np.zeros(lev.shape)
         for c in range(n):
             unit.flat[c] = 1.0
-            apply_operator(unit, *lev.g, col)
+            _apply(unit, lev.g, col)
             A[:, c] = col.ravel()
             unit.flat[c] = 0.0
         self._Ainv = np.linalg.pinv(A)
@@ -269,17 +291,17 @@ class PressureSolver:
             return
         e[:] = 0.0
         for _ in range(SMOOTH_SWEEPS):
-            _rbgs(e, b, *lev.g, 0)
-            _rbgs(e, b, *lev.g, 1)
-        apply_operator(e, *lev.g, lev.r)
+            _smooth(e, b, lev.g, 0)
+            _smooth(e, b, lev.g, 1)
+        _apply(e, lev.g, lev.r)
         lev.r[:] = b - lev.r
         nxt = self.levels[level + 1]
         _restrict(lev.r, nxt.b)
         self._vcycle(level + 1, nxt.b, nxt.e)
-        _prolong_add(nxt.e, e)
+        (_prolong_add if e.size >= PARALLEL_MIN_CELLS else _prolong_serial)(nxt.e, e)
         for _ in range(SMOOTH_SWEEPS):
-            _rbgs(e, b, *lev.g, 1)
-            _rbgs(e, b, *lev.g, 0)
+            _smooth(e, b, lev.g, 1)
+            _smooth(e, b, lev.g, 0)
 
     def _precondition(self, rho: np.ndarray, z: np.ndarray) -> None:
         """z = M⁻¹ rho for K = −A (positive semi-definite): one V-cycle on A z = −rho."""
@@ -299,7 +321,10 @@ class PressureSolver:
             p[:] = 0.0
             return 0.0
         Ad = np.empty_like(p)
-        apply_operator(p, *g, Ad)
+        big = p.size >= PARALLEL_MIN_CELLS
+        dot, mean_after = (_dot, _mean_after) if big else (_dot_serial, _mean_after_serial)
+        cg_update, direction = (_cg_update, _direction) if big else (_cg_update_serial, _direction_serial)
+        _apply(p, g, Ad)
         rho = Ad - b                                  # residual of K p = −b, K = −A
         if self.singular:
             rho -= rho.mean()
@@ -311,17 +336,17 @@ class PressureSolver:
         d = z.copy()
         rz = float(np.vdot(rho, z))
         while self.iterations < max_iter:
-            apply_operator(d, *g, Ad)                 # K d = −Ad
-            alpha = rz / -_dot(d, Ad)
-            shift = _mean_after(rho, Ad, alpha) if self.singular else 0.0   # keep ρ ⊥ constants
-            rr = _cg_update(p, rho, d, Ad, alpha, shift)
+            _apply(d, g, Ad)                          # K d = −Ad
+            alpha = rz / -dot(d, Ad)
+            shift = mean_after(rho, Ad, alpha) if self.singular else 0.0   # keep ρ ⊥ constants
+            rr = cg_update(p, rho, d, Ad, alpha, shift)
             self.iterations += 1
             rel = float(np.sqrt(rr)) / bnorm
             if rel <= tol:
                 break
             self._precondition(rho, z)
-            rz_new = _dot(rho, z)
-            _direction(d, z, rz_new / rz)
+            rz_new = dot(rho, z)
+            direction(d, z, rz_new / rz)
             rz = rz_new
         if self.singular:
             p -= p.mean()

@@ -114,9 +114,14 @@ class VOFAdvection:
         """Largest |U| Δt / Δx over the three directions."""
         return max(float(np.abs(U).max()) * dt / h if U.size else 0.0 for U, h in zip((u, v, w), self.spacing))
 
-    def step(self, f: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> None:
+    def step(self, f: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float,
+             after_sweep=None) -> None:
         """Advance f (metal fraction, cell centred) by dt in place; the sweep order rotates each call.
-        Directions with a single cell are not swept (their faces are the box's walls)."""
+        Directions with a single cell are not swept (their faces are the box's walls).
+
+        after_sweep(axis, U, flux, c, r), if given, runs after each sweep with that sweep's face
+        velocities, metal fluxes (fractions of a cell volume), the dilation indicator c and r = Δt/Δx:
+        the seam through which the energy is moved with the same fluxes (energy_advection.py)."""
         c = (f > 0.5).astype(f.dtype)
         axes = [d for d in range(3) if self.shape[d] > 1]
         start = self.steps % len(axes)
@@ -124,4 +129,6 @@ class VOFAdvection:
             d = axes[(start + n) % len(axes)]
             reconstruct(f, self.m, self.alpha)
             _sweep(f, c, (u, v, w)[d], d, dt / self.spacing[d], self.m, self.alpha, self.fluxes[d])
+            if after_sweep is not None:
+                after_sweep(d, (u, v, w)[d], self.fluxes[d], c, dt / self.spacing[d])
         self.steps += 1

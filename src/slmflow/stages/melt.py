@@ -45,8 +45,15 @@ DIAG_VARS = {
     "stored_energy": ("J", "change of the stored enthalpy (sensible + latent) since the start"),
     "lost_energy": ("J", "energy lost through the surface (convection + radiation + evaporation) since the start"),
     "boundary_energy": ("J", "heat taken by Dirichlet cells since the start"),
-    "balance_error": ("1", "(stored − absorbed + lost + boundary) / absorbed"),
+    "dissipated_energy": ("J", "viscous dissipation added to the enthalpy since the start (flow only)"),
+    "balance_error": ("1", "(stored − absorbed + lost + boundary − dissipated) / absorbed"),
+    "max_speed": ("m s-1", "largest face velocity (flow only; 0 without flow)"),
 }
+
+#: Flow state variables: (name, component index in MeltFlow.state.U, dims, long name).
+FLOW_VARS = (("state_w", 0, ("z_face", "y", "x"), "vertical velocity w on the z faces"),
+             ("state_v", 1, ("z", "y_face", "x"), "velocity v on the y faces"),
+             ("state_u", 2, ("z", "y", "x_face"), "velocity u (scan direction) on the x faces"))
 
 
 def restart_path(out: Path) -> Path:
@@ -59,6 +66,7 @@ class Record:
 
     snap_t: list[float] = field(default_factory=list)
     snap_T: list[np.ndarray] = field(default_factory=list)
+    snap_alpha: list[np.ndarray] = field(default_factory=list)
     diag: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in ["time", *DIAG_VARS]})
     T_peak: np.ndarray | None = None
     E0: float = 0.0
@@ -77,7 +85,9 @@ def _sample(model: MeltModel, rec: Record) -> None:
            "pool_length": L, "pool_width": W, "pool_depth": D, "beam_x": X, "beam_y": Y,
            "absorbed_power": model.last_power, "absorbed_energy": absorbed, "stored_energy": stored,
            "lost_energy": tl.lost_total, "boundary_energy": tl.boundary,
-           "balance_error": (stored - absorbed + tl.lost_total + tl.boundary) / absorbed if absorbed > 0 else 0.0}
+           "dissipated_energy": tl.dissipated,
+           "balance_error": (stored - absorbed + tl.lost_total + tl.boundary - tl.dissipated) / absorbed if absorbed > 0 else 0.0,
+           "max_speed": model.flow.solver.umax if model.flow is not None and model.flow.box is not None else 0.0}
     for k, v in row.items():
         rec.diag[k].append(float(v))
     np.maximum(rec.T_peak, T, out=rec.T_peak)
@@ -103,6 +113,19 @@ def build_dataset(model: MeltModel, rec: Record, wall: float, complete: bool, st
     }
     for k, (u, ln) in DIAG_VARS.items():
         data[k] = (("diag_time",), np.array(rec.diag[k]), {"units": u, "long_name": ln})
+    flow = {}
+    if model.flow is not None:
+        for axis in "xyz":
+            coords[f"{axis}_face"] = xr.DataArray(model.grid.faces(axis), dims=(f"{axis}_face",),
+                                                  attrs={"units": "m", "long_name": f"{axis} of cell face"})
+        for name, a, dims, ln in FLOW_VARS:
+            data[name] = (dims, model.flow.state.U[a], {"units": "m s-1", "long_name": ln + " (restart state)"})
+        data["state_p"] = (dims3, model.flow.state.p, {"units": "Pa", "long_name": "pressure (restart state, zero mean over the active region)"})
+        data["alpha1_snap"] = (("time", *dims3), np.stack(rec.snap_alpha).astype(np.float32),
+                               {"units": "1", "long_name": "metal volume fraction α1 (snapshot)"})
+        fs = model.flow
+        flow = {"flow_steps": fs.flow_steps, "flow_active_cells": fs.active_cells, "flow_sweeps": fs.solver.sweeps,
+                "flow_force_accel": fs.solver.force_accel, "flow_umax": fs.solver.umax}
     sc = model.scene
     tl = model.tally
     attrs = global_attrs(STAGE, sc.config_json(), model.time, model.steps, wall,
@@ -110,7 +133,7 @@ def build_dataset(model: MeltModel, rec: Record, wall: float, complete: bool, st
                          active_terms=" ".join(model.active_terms), dt_rate_per_s=model.conduction.rate,
                          initial_energy_J=rec.E0, absorbed_J=tl.absorbed, boundary_J=tl.boundary,
                          bed_top_m=model.bed_top, liquidus_K=model.material.spec.liquidus_K,
-                         cells=model.grid.ncells, t_end_s=sc.t_end_s,
+                         cells=model.grid.ncells, t_end_s=sc.t_end_s, dissipated_J=tl.dissipated, **flow,
                          **{f"lost_{k}_J": v for k, v in tl.lost.items()})
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
@@ -122,7 +145,22 @@ def _resume(model: MeltModel, rec: Record, ds: xr.Dataset) -> None:
     model.time = float(ds.attrs["simulated_time_s"])
     model.steps = int(ds.attrs["steps"])
     model.tally = Tally(absorbed=float(ds.attrs["absorbed_J"]), boundary=float(ds.attrs["boundary_J"]),
-                        lost={k: float(ds.attrs[f"lost_{k}_J"]) for k in model.losses.names})
+                        lost={k: float(ds.attrs[f"lost_{k}_J"]) for k in model.losses.names},
+                        dissipated=float(ds.attrs.get("dissipated_J", 0.0)))
+    if model.flow is not None:
+        model.alpha[:] = ds["alpha1"].values
+        model.losses.update(model.alpha)
+        model.conduction.prepare(model.T, float(ds.attrs["dt_rate_per_s"]))
+        for name, a, _, _ in FLOW_VARS:
+            model.flow.state.U[a][:] = ds[name].values
+        model.flow.state.p[:] = ds["state_p"].values
+        model.flow.flow_steps = int(ds.attrs["flow_steps"])
+        model.flow.active_cells = int(ds.attrs["flow_active_cells"])
+        model.flow.solver.sweeps = int(ds.attrs["flow_sweeps"])
+        model.flow.solver.force_accel = float(ds.attrs["flow_force_accel"])
+        model.flow.solver.umax = float(ds.attrs["flow_umax"])
+        model.flow.find_box(model.alpha, model.T)
+        rec.snap_alpha = [ds["alpha1_snap"].values[i] for i in range(ds.sizes["time"])]
     rec.snap_t = [float(t) for t in ds["time"].values]
     rec.snap_T = [ds["T"].values[i] for i in range(ds.sizes["time"])]
     rec.diag = {"time": [float(t) for t in ds["diag_time"].values]}
@@ -171,6 +209,7 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
         _sample(model, rec)
         rec.snap_t.append(model.time)
         rec.snap_T.append(model.T.astype(np.float32))
+        rec.snap_alpha.append(model.alpha.astype(np.float32))
 
     num = scene.numerics
     t_end = scene.t_end_s
@@ -205,6 +244,7 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
         if stop in ck_set:
             rec.snap_t.append(model.time)
             rec.snap_T.append(model.T.astype(np.float32))
+            rec.snap_alpha.append(model.alpha.astype(np.float32))
             wall = rec.wall_before + wallclock.perf_counter() - t_wall
             if stop < t_end:
                 write_checkpoint(build_dataset(model, rec, wall, False, start_label), rst)

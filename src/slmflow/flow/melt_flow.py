@@ -1,0 +1,103 @@
+"""The melt stage's flow: the FlowSolver run on the active region of the whole domain.
+
+Holds the velocities and pressure of the whole grid (zero outside the active region) and, each step,
+copies the active box (active_region.py) out, runs one flow step on it with walls on its six sides,
+and copies α1, the enthalpy, T and the velocities back. The model knows nothing of files.
+
+Arrays are (z, y, x) as everywhere in the melt stage: flow axis 0 is z (gravity along −axis 0), so
+U[0] = w (nz+1, ny, nx), U[1] = v (nz, ny+1, nx), U[2] = u (nz, ny, nx+1).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import Scene
+from ..errors import NumericalError
+from ..materials import Material, PropertyTables
+from .active_region import active_box, face_slices
+from .energy_advection import temperature_of
+from .solver import Energy, FlowProperties, FlowSolver, FlowState, FlowTerms
+
+#: α1 may leave [0, 1] by this much (round-off of the split VOF) before a step counts as failed.
+ALPHA_BOUND_TOL = 1e-8
+
+
+def flow_properties(scene: Scene, material: Material) -> FlowProperties:
+    s, fl, p0 = material.spec, scene.flow, scene.environment.pressure_Pa
+    return FlowProperties(
+        rho1=float(material.density(s.liquidus_K)), rho2=s.gas.density_kg_per_m3, mu2=s.gas.viscosity_Pa_s,
+        mu1_of_T=material.viscosity, melt_fraction_of_T=material.melt_fraction,
+        sigma=s.surface_tension_N_per_m, dsigma_dT=s.dsigma_dT_N_per_m_K,
+        recoil_of_T=lambda T: material.recoil_pressure(T, p0),
+        K_c=fl.darcy_Kc_kg_per_m3_s, C_k=fl.darcy_Ck, gravity=fl.gravity_m_per_s2)
+
+
+class MeltFlow:
+    """Flow on the active region of a (z, y, x) grid of cell size h."""
+
+    def __init__(self, scene: Scene, material: Material, tables: PropertyTables, shape: tuple[int, int, int], h: float):
+        ph, fl = scene.physics, scene.flow
+        self.terms = FlowTerms(advection=True, surface_tension=ph.surface_tension, marangoni=ph.marangoni,
+                               recoil=ph.recoil, darcy=ph.darcy, gravity=fl.gravity_m_per_s2 > 0)
+        self.solver = FlowSolver(flow_properties(scene, material), self.terms, h,
+                                 pressure_tol=fl.pressure_tol, viscous_tol=fl.viscous_tol)
+        self.tables = tables
+        self.state = FlowState.zeros(shape)
+        self.T_threshold = material.spec.solidus_K - fl.active_margin_K
+        self.band = fl.active_band_cells
+        self.box: tuple[slice, slice, slice] | None = None
+        self.flow_steps = 0
+        self.active_cells = 0           # Σ over flow steps of the active region's cells (the saving)
+
+    def find_box(self, alpha: np.ndarray, T: np.ndarray):
+        self.box = active_box(alpha, T, self.T_threshold, self.band)
+        return self.box
+
+    def limits(self) -> dict[str, float]:
+        """The flow terms' stable steps [s]; none while no box is active."""
+        if self.box is None:
+            return {}
+        return self.solver.limits(self.state)
+
+    def step(self, alpha: np.ndarray, T: np.ndarray, h: np.ndarray, dt: float) -> float:
+        """One flow step on the current box (find_box first); α1, h and T updated in place. Returns the
+        viscous dissipation [J] added to h."""
+        box = self.box
+        if box is None:
+            for x in self.state.U:
+                x[:] = 0.0
+            return 0.0
+        f, Tb, hb = alpha[box].copy(), T[box].copy(), h[box].copy()
+        U = []
+        for a, x in enumerate(self.state.U):
+            ub = x[face_slices(box, a)].copy()
+            sl = [slice(None)] * 3
+            sl[a] = 0
+            ub[tuple(sl)] = 0.0
+            sl[a] = -1
+            ub[tuple(sl)] = 0.0
+            U.append(ub)
+        st = FlowState(tuple(U), self.state.p[box].copy())
+        tb = self.tables
+        self.solver.step(st, f, Tb, dt, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
+        T_new = np.empty_like(Tb)
+        bad = temperature_of(hb, f, Tb, tb.h1, tb.rho_c2, tb.T0, tb.dT, T_new)
+        umax = self.solver.umax
+        if bad or not math.isfinite(umax) or f.min() < -ALPHA_BOUND_TOL or f.max() > 1 + ALPHA_BOUND_TOL:
+            raise NumericalError(
+                f"flow step failed (dt = {dt:.3e} s): max |u| = {umax:.3e} m/s, α1 in [{f.min():.3e}, {f.max():.3e}], "
+                f"{bad} cells off the property table")
+        alpha[box] = f
+        h[box] = hb
+        T[box] = T_new
+        for a, x in enumerate(self.state.U):
+            x[:] = 0.0
+            x[face_slices(box, a)] = st.U[a]
+        self.state.p[:] = 0.0
+        self.state.p[box] = st.p
+        self.flow_steps += 1
+        self.active_cells += f.size
+        return self.solver.stats["dissipated_J"]

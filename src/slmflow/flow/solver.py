@@ -1,0 +1,251 @@
+"""The two-phase melt-pool flow step (paper §2.3 step 6: Eq. 6, 8, 10 and the advection of Eq. 11) on a
+box of cells with walls on all six sides (no slip, no penetration: the active region of the melt stage,
+or a verification case's box).
+
+``FlowSolver.step(state, f, T, dt)`` advances, in this order (incremental-pressure projection):
+
+1. properties at tⁿ: ρ = α1ρ1 + (1 − α1)ρ2 and μ = α1μ1(T) + (1 − α1)μ2 (Eq. 7, 14) in the cells; face
+   densities ρ_f (projection.face_mean); the Darcy coefficient D (darcy.py) when physics.darcy
+2. surface forces on the faces, each only when its term is on, times 2ρ_f/(ρ1 + ρ2) (Eq. 8):
+   surface tension (balanced-force CSF, height-function κ), recoil pressure, Marangoni stress
+3. predictor right-hand side r = ρ_f uⁿ/Δt − ρ_f (uⁿ·∇)uⁿ [physics.advection] + ρ_f g + F − ∇pⁿ
+4. implicit viscous stress and Darcy damping: (ρ_f/Δt + D_f) u* − ∇·(μ(∇u* + ∇u*ᵀ)) = r (viscosity.py)
+5. projection: ∇·(β∇φ) = ∇·u*/Δt with β = 1/(ρ_f + Δt D_f) (multigrid.py); uⁿ⁺¹ = u* − Δt β∇φ,
+   pⁿ⁺¹ = pⁿ + φ. Forces and ∇p share the faces and β, so a pressure jump that balances a surface force
+   (a droplet at rest) cancels it exactly
+6. VOF advection of α1 (vof.py) and, with the same fluxes sweep by sweep, of the enthalpy
+   (energy_advection.py); where the new velocity would take a sweep past Courant ½ (the step size was
+   chosen from uⁿ), the advection is sub-cycled in equal parts so α1 stays bounded
+7. viscous dissipation Φ Δt into the enthalpy
+
+Stable time step: the minimum over the active terms' own limits (stable_dt): advection (CFL 1 of the
+explicit scheme, and the VOF's sweep Courant ≤ ½), capillary waves (Brackbill) when surface tension is on,
+and the explicit surface forces (Δt ≤ √(Δx ρ_f/|F|), from the last step's forces). Viscosity and Darcy
+are implicit and have none.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .curvature import curvature
+from .darcy import darcy_coefficient
+from .energy_advection import dissipation, energy_sweep, temperature_of
+from .marangoni import marangoni_face_forces
+from .momentum_advection import advection, advection_dt
+from .multigrid import PressureSolver
+from .projection import correct, divergence, face_mean
+from .recoil import recoil_face_forces
+from .surface_tension import csf_face_forces
+from .viscosity import VISCOUS_TOL, ViscousSolve
+from .vof import MAX_SWEEP_COURANT, VOFAdvection
+
+#: Relative residual of the pressure solve.
+PRESSURE_TOL = 1e-8
+
+
+def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
+    """Brackbill (1992): Δt ≤ √((ρ1 + ρ2) Δx³ / (4π σ))."""
+    return math.sqrt((rho1 + rho2) * h ** 3 / (4 * math.pi * sigma))
+
+
+@dataclass(frozen=True)
+class FlowProperties:
+    """What the flow needs of the material, in SI. Callables take a T array and return an array."""
+
+    rho1: float
+    rho2: float
+    mu2: float
+    mu1_of_T: Callable[[np.ndarray], np.ndarray]
+    melt_fraction_of_T: Callable[[np.ndarray], np.ndarray]
+    sigma: float
+    dsigma_dT: float
+    recoil_of_T: Callable[[np.ndarray], np.ndarray]
+    K_c: float
+    C_k: float
+    gravity: float = 9.81
+
+
+@dataclass(frozen=True)
+class FlowTerms:
+    """The terms that are built (off means absent: no zero-valued kernel runs)."""
+
+    advection: bool = True
+    surface_tension: bool = True
+    marangoni: bool = True
+    recoil: bool = True
+    darcy: bool = True
+    gravity: bool = True
+
+
+@dataclass
+class FlowState:
+    """Face velocities U (shapes +1 along their own axis) and the cell pressure p of one box."""
+
+    U: tuple[np.ndarray, np.ndarray, np.ndarray]
+    p: np.ndarray
+
+    @classmethod
+    def zeros(cls, shape: tuple[int, int, int]) -> "FlowState":
+        return cls(tuple(np.zeros(tuple(n + (a == d) for a, n in enumerate(shape))) for d in range(3)),
+                   np.zeros(shape))
+
+
+@dataclass
+class Energy:
+    """The enthalpy the flow carries (thermal.py's tables): hv [J/m³] is updated in place."""
+
+    hv: np.ndarray
+    H1: np.ndarray
+    c2: float
+    T0: float
+    dT: float
+
+
+class FlowSolver:
+    """One flow step on a box of uniform cells of size h (see the module docstring for the order)."""
+
+    def __init__(self, props: FlowProperties, terms: FlowTerms, h: float, *, pressure_tol: float = PRESSURE_TOL,
+                 viscous_tol: float = VISCOUS_TOL):
+        self.props, self.terms, self.h = props, terms, h
+        self.pressure_tol, self.viscous_tol = pressure_tol, viscous_tol
+        self._vof: dict[tuple, VOFAdvection] = {}
+        self.sweeps = 0
+        self.force_accel = 0.0
+        self.umax = 0.0
+        self.stats: dict[str, float] = {}
+
+    # ------------------------------------------------------------------------------------------
+    def limits(self, state: FlowState) -> dict[str, float]:
+        """Each active term's stable time step [s] (before the cfl factor)."""
+        pr, h = self.props, self.h
+        out = {}
+        umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in state.U)
+        out["vof"] = MAX_SWEEP_COURANT * h / umax if umax > 0 else math.inf
+        if self.terms.advection:
+            out["advection"] = advection_dt(state.U, h)
+        if self.terms.surface_tension:
+            out["capillary"] = capillary_dt(pr.rho1, pr.rho2, pr.sigma, h)
+        if self.force_accel > 0:
+            out["surface_force"] = math.sqrt(h / self.force_accel)
+        return out
+
+    def stable_dt(self, state: FlowState) -> float:
+        return min(self.limits(state).values(), default=math.inf)
+
+    # ------------------------------------------------------------------------------------------
+    def _vof_for(self, shape) -> VOFAdvection:
+        adv = self._vof.get(shape)
+        if adv is None:
+            adv = self._vof[shape] = VOFAdvection(shape, (self.h,) * 3)
+        adv.steps = self.sweeps
+        return adv
+
+    def surface_forces(self, f: np.ndarray, T: np.ndarray, fm: np.ndarray | None, rho_f) -> list[np.ndarray]:
+        """Step 2: the weighted face forces of the active surface terms [N/m³]."""
+        pr, h, tm = self.props, self.h, self.terms
+        F = [np.zeros_like(r) for r in rho_f]
+        if tm.surface_tension:
+            kappa = np.empty_like(f)
+            curvature(f, h, kappa)
+            Fs = [np.zeros_like(r) for r in rho_f]
+            csf_face_forces(f, kappa, pr.sigma, h, *Fs)
+            for a in range(3):
+                F[a] += Fs[a]
+        if tm.recoil:
+            for a, Fr in enumerate(recoil_face_forces(f, pr.recoil_of_T(T), h)):
+                F[a] += Fr
+        if tm.marangoni:
+            for a, Fm in enumerate(marangoni_face_forces(f, T, fm, pr.dsigma_dT, h)):
+                F[a] += Fm
+        for a in range(3):
+            F[a] *= 2.0 * rho_f[a] / (pr.rho1 + pr.rho2)       # Eq. 8: 2ρ/(ρ1 + ρ2)
+        return F
+
+    def step(self, state: FlowState, f: np.ndarray, T: np.ndarray, dt: float, energy: Energy | None = None) -> None:
+        """Advance state, f (α1) and energy.hv by dt in place (module docstring, steps 1–7)."""
+        pr, h, tm = self.props, self.h, self.terms
+        U, p = state.U, state.p
+        # 1. properties
+        rho = f * pr.rho1 + (1.0 - f) * pr.rho2
+        rho_f = face_mean(rho)
+        mu = f * pr.mu1_of_T(T) + (1.0 - f) * pr.mu2
+        fm = pr.melt_fraction_of_T(T) if (tm.darcy or tm.marangoni) else None
+        D_f = face_mean(darcy_coefficient(f, fm, pr.K_c, pr.C_k)) if tm.darcy else None
+        # 2. surface forces
+        F = self.surface_forces(f, T, fm, rho_f)
+        self.force_accel = max(float(np.abs(Fa / ra).max()) for Fa, ra in zip(F, rho_f))
+        # 3. predictor right-hand side
+        if tm.advection:
+            A = tuple(np.empty_like(x) for x in U)
+            advection(U, h, A)
+        rhs = []
+        for a in range(3):
+            r = rho_f[a] * U[a] / dt + F[a]
+            if tm.advection:
+                r -= rho_f[a] * A[a]
+            if tm.gravity and a == 0:
+                r -= rho_f[a] * pr.gravity
+            sl_in, sl_lo, sl_hi = _interior(a)
+            r[sl_in] -= (p[sl_hi] - p[sl_lo]) / h
+            _zero_walls(r, a)
+            rhs.append(r)
+        # 4. implicit viscosity (+ Darcy)
+        diag = tuple(r / dt + (D_f[a] if D_f is not None else 0.0) for a, r in enumerate(rho_f))
+        visc = ViscousSolve(mu, diag, h)
+        visc.solve(tuple(rhs), U, tol=self.viscous_tol)
+        # 5. projection
+        beta = tuple(1.0 / (r + (dt * D_f[a] if D_f is not None else 0.0)) for a, r in enumerate(rho_f))
+        div = np.empty_like(f)
+        divergence(*U, h, div)
+        phi = np.zeros_like(f)
+        ps = PressureSolver(beta, h)
+        ps.solve(div / dt, phi, tol=self.pressure_tol)
+        correct(*U, phi, *beta, dt, h)
+        p += phi
+        p -= p.mean()
+        # 6. VOF and energy with the same fluxes, sub-cycled when the new velocity exceeds the VOF's bound
+        hook = None
+        if energy is not None:
+            T_cur = T.copy()
+            T_nxt = np.empty_like(T)
+
+            def hook(axis, Ua, flux, c, r):
+                energy_sweep(energy.hv, T_cur, T, c, Ua, flux, axis, r, energy.H1, energy.c2, energy.T0, energy.dT)
+                temperature_of(energy.hv, f, T_cur, energy.H1, energy.c2, energy.T0, energy.dT, T_nxt)
+                T_cur[:] = T_nxt
+        adv = self._vof_for(f.shape)
+        courant = adv.max_sweep_courant(*U, dt)
+        n_sub = max(1, math.ceil(courant / MAX_SWEEP_COURANT - 1e-12))
+        for _ in range(n_sub):
+            adv.steps = self.sweeps
+            adv.step(f, *U, dt / n_sub, after_sweep=hook)
+            self.sweeps += 1
+        # 7. dissipation
+        dissipated = 0.0
+        if energy is not None:
+            q = dissipation(U, mu, h) * dt
+            energy.hv += q
+            dissipated = float(q.sum()) * h ** 3
+        self.umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in U)
+        self.stats = {"viscous_iterations": visc.iterations, "pressure_iterations": ps.iterations, "vof_substeps": n_sub,
+                      "dissipated_J": dissipated, "umax": self.umax}
+
+
+def _interior(a: int):
+    """Slices: the interior a-faces, and the cells below / above them along a."""
+    sl_in, sl_lo, sl_hi = [slice(None)] * 3, [slice(None)] * 3, [slice(None)] * 3
+    sl_in[a], sl_lo[a], sl_hi[a] = slice(1, -1), slice(0, -1), slice(1, None)
+    return tuple(sl_in), tuple(sl_lo), tuple(sl_hi)
+
+
+def _zero_walls(x: np.ndarray, a: int) -> None:
+    sl = [slice(None)] * 3
+    sl[a] = 0
+    x[tuple(sl)] = 0.0
+    sl[a] = -1
+    x[tuple(sl)] = 0.0

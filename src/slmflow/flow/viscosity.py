@@ -1,0 +1,197 @@
+"""Viscous stress of the momentum equation (paper Eq. 8, ∇·(μ(∇u + ∇uᵀ)) with μ from Eq. 14), implicit,
+together with the Darcy damping of the same equation (darcy.py) as a diagonal: each step solves
+
+    (ρ_f/Δt + D_f) u* − ∇·(μ (∇u* + ∇u*ᵀ)) = r
+
+for the three face components at once. The full stress is kept (not the paper's ∇·(μ∇u)): with μ jumping
+by 10⁹–10¹² between gas, melt and solid-like metal, the ∇uᵀ part is what makes a rigid body move rigidly.
+
+Discretisation (MAC): τ_aa = 2μ ∂_a u_a at the cell centres, τ_ab = μ_e (∂_b u_a + ∂_a u_b) on the edges
+shared by an a-face and a b-face, with μ_e the harmonic mean of the four cells round the edge; the force
+on an a-face is the difference of those stresses. This operator is the gradient of the discrete viscous
+dissipation Σ μ|D(u)|² (Rayleigh function), so it is symmetric positive definite, and conjugate gradients
+(Jacobi-preconditioned) solve it. Walls: no slip (a tangential ghost is −u, the normal velocity on a wall
+face is 0 and that face is not an unknown). An axis one cell thick is a symmetry direction (a 2-D case
+run as a slab): no shear across it.
+
+Implicit means no viscous time-step limit at all: a solid-like μ = 10^7.5 Pa s costs CG iterations, not
+time steps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+#: Relative residual at which the viscous solve stops.
+VISCOUS_TOL = 1e-10
+#: CG iteration cap for the viscous solve: ~30 iterations at μs = 1.41 Pa s, 600–850 at 10^7.5 Pa s (Jacobi
+#: preconditioning; measured on a 24×20×28 pool box, test_flow_solver).
+VISCOUS_MAX_ITER = 2000
+
+#: The axis permutations that bring component a to axis 0: (a, b, c).
+FRAMES = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
+
+
+def edge_viscosities(mu: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
+    """μ on the edges along the third axis of every axis pair (a, b), a < b: the harmonic mean of the four
+    cells round the edge (cells past a wall repeat the wall cell). Shape: +1 along a and b."""
+    out = {}
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        pad = [(1, 1) if ax in (a, b) else (0, 0) for ax in range(3)]
+        m = np.pad(1.0 / mu, pad, mode="edge")
+        s = 0.0
+        for da in (0, 1):
+            for db in (0, 1):
+                sl = [slice(None)] * 3
+                sl[a] = slice(da, da + mu.shape[a] + 1)
+                sl[b] = slice(db, db + mu.shape[b] + 1)
+                s = s + m[tuple(sl)]
+        out[(a, b)] = 4.0 / s
+    return out
+
+
+def _edge(E: dict, a: int, b: int) -> np.ndarray:
+    return E[(min(a, b), max(a, b))]
+
+
+@njit(cache=True, inline="always")
+def _shear(Ua, Ub, Eab, i, j, k, inv_h, n1):
+    """τ on the edges at b-face j+1 and b-face j of a-face (i, j, k) (frame: a = axis 0, b = axis 1)."""
+    u0 = Ua[i, j, k]
+    if j + 1 < n1:
+        tp = Eab[i, j + 1, k] * ((Ua[i, j + 1, k] - u0) + (Ub[i, j + 1, k] - Ub[i - 1, j + 1, k])) * inv_h
+    else:
+        tp = Eab[i, j + 1, k] * (-2.0 * u0) * inv_h
+    if j > 0:
+        tm = Eab[i, j, k] * ((u0 - Ua[i, j - 1, k]) + (Ub[i, j, k] - Ub[i - 1, j, k])) * inv_h
+    else:
+        tm = Eab[i, j, k] * (2.0 * u0) * inv_h
+    return tp - tm
+
+
+@njit(cache=True, parallel=True)
+def stress_apply(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out):
+    """out = diag·Ua − [∇·τ]_a on the interior a-faces, diag·Ua on the wall faces, in the frame where a is
+    axis 0, b axis 1 and c axis 2 (the arrays are transposed views)."""
+    n0 = Ua.shape[0] - 1
+    n1, n2 = Ua.shape[1], Ua.shape[2]
+    for i in prange(n0 + 1):
+        for j in range(n1):
+            for k in range(n2):
+                u0 = Ua[i, j, k]
+                if i == 0 or i == n0:
+                    out[i, j, k] = diag[i, j, k] * u0
+                    continue
+                tn = 2.0 * (mu[i, j, k] * (Ua[i + 1, j, k] - u0) - mu[i - 1, j, k] * (u0 - Ua[i - 1, j, k])) * inv_h
+                tb = _shear(Ua, Ub, Eab, i, j, k, inv_h, n1) if n1 > 1 else 0.0
+                tp = 0.0
+                tm = 0.0
+                if n2 == 1:
+                    pass
+                elif k + 1 < n2:
+                    tp = Eac[i, j, k + 1] * ((Ua[i, j, k + 1] - u0) + (Uc[i, j, k + 1] - Uc[i - 1, j, k + 1])) * inv_h
+                else:
+                    tp = Eac[i, j, k + 1] * (-2.0 * u0) * inv_h
+                if n2 == 1:
+                    pass
+                elif k > 0:
+                    tm = Eac[i, j, k] * ((u0 - Ua[i, j, k - 1]) + (Uc[i, j, k] - Uc[i - 1, j, k])) * inv_h
+                else:
+                    tm = Eac[i, j, k] * (2.0 * u0) * inv_h
+                out[i, j, k] = diag[i, j, k] * u0 - (tn + tb + tp - tm) * inv_h
+
+
+@njit(cache=True, parallel=True)
+def stress_diagonal(mu, Eab, Eac, diag, inv_h2, out):
+    """The diagonal of stress_apply's operator (for the Jacobi preconditioner), same frame."""
+    n0 = out.shape[0] - 1
+    n1, n2 = out.shape[1], out.shape[2]
+    for i in prange(n0 + 1):
+        for j in range(n1):
+            for k in range(n2):
+                d = diag[i, j, k]
+                if 0 < i < n0:
+                    d += 2.0 * (mu[i, j, k] + mu[i - 1, j, k]) * inv_h2
+                    if n1 > 1:
+                        d += Eab[i, j + 1, k] * (1.0 if j + 1 < n1 else 2.0) * inv_h2
+                        d += Eab[i, j, k] * (1.0 if j > 0 else 2.0) * inv_h2
+                    if n2 > 1:
+                        d += Eac[i, j, k + 1] * (1.0 if k + 1 < n2 else 2.0) * inv_h2
+                        d += Eac[i, j, k] * (1.0 if k > 0 else 2.0) * inv_h2
+                out[i, j, k] = d
+
+
+#: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
+PARALLEL_MIN_FACES = 32768
+_stress_apply_serial = njit(cache=True)(stress_apply.py_func)
+
+
+def _views(U, a):
+    """The three components transposed to component a's frame (a, b, c)."""
+    perm = FRAMES[a]
+    return tuple(U[p].transpose(perm) for p in perm)
+
+
+class ViscousSolve:
+    """(ρ_f/Δt + D_f) u − ∇·(μ(∇u + ∇uᵀ)) = r for the three face components, by Jacobi-PCG.
+
+    mu: cell viscosity [Pa s]; diag: the three face arrays ρ_f/Δt + D_f [kg m⁻³ s⁻¹]; h: cell size [m]."""
+
+    def __init__(self, mu: np.ndarray, diag: tuple[np.ndarray, ...], h: float):
+        self.mu, self.diag, self.h = mu, diag, h
+        self.E = edge_viscosities(mu)
+        self.inv_diag = []
+        for a in range(3):
+            _, b, c = FRAMES[a]
+            out = np.empty_like(diag[a])
+            stress_diagonal(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
+                            _edge(self.E, a, c).transpose(FRAMES[a]), diag[a].transpose(FRAMES[a]),
+                            1.0 / h ** 2, out.transpose(FRAMES[a]))
+            self.inv_diag.append(1.0 / out)
+        self.iterations = 0
+
+    def apply(self, U: tuple[np.ndarray, ...], out: tuple[np.ndarray, ...]) -> None:
+        """out = A U."""
+        for a in range(3):
+            perm = FRAMES[a]
+            Ua, Ub, Uc = _views(U, a)
+            _, b, c = perm
+            kern = stress_apply if Ua.size >= PARALLEL_MIN_FACES else _stress_apply_serial
+            kern(Ua, Ub, Uc, self.mu.transpose(perm), _edge(self.E, a, b).transpose(perm),
+                         _edge(self.E, a, c).transpose(perm), self.diag[a].transpose(perm), 1.0 / self.h,
+                         out[a].transpose(perm))
+
+    def solve(self, rhs: tuple[np.ndarray, ...], U: tuple[np.ndarray, ...], tol: float = VISCOUS_TOL,
+              max_iter: int = VISCOUS_MAX_ITER) -> float:
+        """Solve in place (U is the warm start); returns the relative residual reached."""
+        AU = tuple(np.empty_like(x) for x in U)
+        self.apply(U, AU)
+        r = [b - a for b, a in zip(rhs, AU)]
+        bnorm = np.sqrt(sum(float(np.vdot(b, b)) for b in rhs))
+        self.iterations = 0
+        if bnorm == 0.0:
+            for x in U:
+                x[:] = 0.0
+            return 0.0
+        z = [ri * di for ri, di in zip(r, self.inv_diag)]
+        d = [zi.copy() for zi in z]
+        rz = sum(float(np.vdot(ri, zi)) for ri, zi in zip(r, z))
+        rel = np.sqrt(sum(float(np.vdot(ri, ri)) for ri in r)) / bnorm
+        while rel > tol and self.iterations < max_iter:
+            self.apply(tuple(d), AU)
+            alpha = rz / sum(float(np.vdot(di, ai)) for di, ai in zip(d, AU))
+            for Ua, ra, da, Aa in zip(U, r, d, AU):
+                Ua += alpha * da
+                ra -= alpha * Aa
+            self.iterations += 1
+            rel = np.sqrt(sum(float(np.vdot(ri, ri)) for ri in r)) / bnorm
+            if rel <= tol:
+                break
+            z = [ri * di for ri, di in zip(r, self.inv_diag)]
+            rz_new = sum(float(np.vdot(ri, zi)) for ri, zi in zip(r, z))
+            for da, za in zip(d, z):
+                da *= rz_new / rz
+                da += za
+            rz = rz_new
+        return float(rel)

@@ -1,0 +1,182 @@
+"""The melt-pool flow solver's pieces and hard cases (issue 3): the implicit full-stress viscous operator,
+Darcy damping of a solid under Marangoni forcing, energy advection with the VOF fluxes, and a step far
+beyond the explicit viscous limit at μ = 10^7.5 Pa s."""
+
+import numpy as np
+import pytest
+from scipy.ndimage import binary_erosion
+
+from slmflow.config import Flow
+from slmflow.flow.energy_advection import energy_sweep, temperature_of
+from slmflow.flow.projection import face_mean
+from slmflow.flow.solver import FlowProperties, FlowSolver, FlowState, FlowTerms
+from slmflow.flow.vof import VOFAdvection
+from slmflow.flow.viscosity import VISCOUS_MAX_ITER, ViscousSolve
+from slmflow.materials import build_tables, load_material
+
+TI = load_material("Ti6Al4V")
+FLOW = Flow()          # the config defaults (K_c, C_k)
+S = TI.spec
+
+
+def _faces(shape):
+    return [tuple(n + (a == d) for a, n in enumerate(shape)) for d in range(3)]
+
+
+def _random_faces(rng, shape):
+    out = []
+    for a, s in enumerate(_faces(shape)):
+        x = rng.standard_normal(s)
+        sl = [slice(None)] * 3
+        sl[a] = 0
+        x[tuple(sl)] = 0
+        sl[a] = -1
+        x[tuple(sl)] = 0
+        out.append(x)
+    return tuple(out)
+
+
+def test_viscous_operator_is_symmetric_positive_definite():
+    """(y, A x) = (x, A y) and (x, A x) > 0 with μ spread over 12 decades cell by cell: the discrete
+    −∇·(μ(∇u + ∇uᵀ)) is the gradient of the dissipation, which is what lets CG solve it."""
+    rng = np.random.default_rng(1)
+    shape = (12, 9, 7)
+    mu = np.exp(rng.uniform(np.log(1e-5), np.log(1e7), shape))
+    diag = tuple(rng.uniform(1e3, 1e4, s) / 1e-7 for s in _faces(shape))
+    V = ViscousSolve(mu, diag, 1e-6)
+    x, y = _random_faces(rng, shape), _random_faces(rng, shape)
+    Ax, Ay = (tuple(np.empty(s) for s in _faces(shape)) for _ in range(2))
+    V.apply(x, Ax)
+    V.apply(y, Ay)
+    yAx = sum(np.vdot(p, q) for p, q in zip(y, Ax))
+    xAy = sum(np.vdot(p, q) for p, q in zip(x, Ay))
+    print(f"symmetry: (y,Ax) = {yAx:.6e}, (x,Ay) = {xAy:.6e}")
+    assert abs(yAx - xAy) <= 1e-12 * abs(yAx)
+    assert sum(np.vdot(p, q) for p, q in zip(x, Ax)) > 0
+
+
+def _pool_box(shape=(24, 20, 28), h=4e-6, mu_solid=10 ** 7.5):
+    """Metal below mid-height with a molten hemisphere at the surface, gas above."""
+    nz, ny, nx = shape
+    z = (np.arange(nz) + 0.5) * h
+    y = (np.arange(ny) + 0.5 - ny / 2) * h
+    x = (np.arange(nx) + 0.5 - nx / 2) * h
+    Z, Y, X = np.meshgrid(z, y, x, indexing="ij")
+    top = nz // 2 * h
+    f = (Z < top).astype(float)
+    r = np.sqrt(X ** 2 + Y ** 2 + (Z - top) ** 2)
+    T = np.where(r < 0.35 * nx * h, 2600.0 - 2000.0 * r / (nx * h), 1500.0)
+    return f, T, h, mu_solid
+
+
+def _props(mu_solid, **kw):
+    mu = lambda T: np.where(T > S.liquidus_K, S.viscosity_liquidus_Pa_s, mu_solid)  # noqa: E731
+    args = dict(rho1=4420.0, rho2=1.0, mu2=S.gas.viscosity_Pa_s, mu1_of_T=mu, melt_fraction_of_T=TI.melt_fraction,
+                sigma=S.surface_tension_N_per_m, dsigma_dT=S.dsigma_dT_N_per_m_K,
+                recoil_of_T=lambda T: TI.recoil_pressure(T, 101000.0), K_c=FLOW.darcy_Kc_kg_per_m3_s, C_k=FLOW.darcy_Ck)
+    args.update(kw)
+    return FlowProperties(**args)
+
+
+def test_solid_like_viscosity_takes_steps_far_beyond_the_explicit_limit():
+    """μs = 10^7.5 Pa s (the experimental value the paper could not afford): a step 5e8 times the
+    explicit viscous limit ρΔx²/(6μ) stays bounded and the implicit solve converges."""
+    f, T, h, mu_s = _pool_box()
+    props = _props(mu_s)
+    solver = FlowSolver(props, FlowTerms(surface_tension=False, recoil=False), h)
+    st = FlowState.zeros(f.shape)
+    dt = 2e-7
+    explicit = 4420.0 * h ** 2 / (6 * mu_s)
+    vol0 = f.sum()
+    for _ in range(5):
+        solver.step(st, f, T, dt)
+    print(f"Δt / explicit limit = {dt / explicit:.1e}; viscous CG {solver.stats['viscous_iterations']} it, "
+          f"pressure {solver.stats['pressure_iterations']} it; max |u| = {solver.umax:.3e} m/s")
+    assert dt / explicit > 1e8
+    assert all(np.isfinite(u).all() for u in st.U)
+    assert solver.stats["viscous_iterations"] < VISCOUS_MAX_ITER
+    assert 1e-3 < solver.umax < 1.0
+    assert f.min() >= -1e-12 and f.max() <= 1 + 1e-12
+    assert abs(f.sum() - vol0) <= 1e-10 * vol0
+    # solid cells away from the melt (one cell in: the faces a solid cell shares with the melt move with it)
+    solid = binary_erosion((T < S.solidus_K - 100) & (f > 0.999), iterations=1)
+    w = np.maximum(np.abs(st.U[0][1:]), np.abs(st.U[0][:-1]))
+    print(f"solid interior: max |w| = {w[solid].max():.2e} m/s")
+    assert w[solid].max() <= 1e-8
+
+
+def test_darcy_keeps_a_solid_still_beside_a_marangoni_driven_melt():
+    """Half the plate molten with a steep surface temperature gradient (Marangoni flow of ~0.1 m/s), the
+    other half solid (μ = μs = 1.41 Pa s, Darcy with the default K_c = 1e13, C_k = 1e-3): the solid ≥ 4
+    cells from the mushy zone stays below 1e-8 m/s (issue 3 §3). The seepage scales as 1/K_c (1.6e-6 m/s
+    at K_c = 1e10)."""
+    nz, ny, nx, h = 16, 1, 48, 4e-6
+    z = (np.arange(nz) + 0.5) * h
+    x = (np.arange(nx) + 0.5) * h
+    f = np.broadcast_to((z < 10 * h)[:, None, None], (nz, ny, nx)).astype(float)
+    xs = 24 * h                                         # solidus isotherm
+    T = np.broadcast_to(np.maximum(S.solidus_K + 2e7 * (xs - x), 1200.0), (nz, ny, nx)).copy()   # 80 K per cell
+    props = _props(S.viscosity_solidus_Pa_s)
+    props = FlowProperties(**{**props.__dict__, "mu1_of_T": TI.viscosity})
+    solver = FlowSolver(props, FlowTerms(surface_tension=False, recoil=False, advection=False), h)
+    st = FlowState.zeros(f.shape)
+    for _ in range(40):
+        solver.step(st, f, T, 2e-8)
+    u = st.U[2]
+    far = (x[None, None, :] >= xs + 4 * h) & (f > 0.5)
+    liquid = (x[None, None, :] <= xs - 4 * h) & (f > 0.5)
+    u_far = np.abs(0.5 * (u[..., 1:] + u[..., :-1]))[far].max()
+    u_liq = np.abs(u[..., :-1])[liquid].max()
+    print(f"melt |u| up to {u_liq:.3e} m/s; solid ≥ 4 cells past the solidus: |u| ≤ {u_far:.2e} m/s")
+    assert u_liq > 1e-2
+    assert u_far <= 1e-8
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return build_tables(TI, dT=0.5)
+
+
+def _vortex_faces(shape, h, t, period=8.0):
+    """Reversed single vortex (LeVeque) on a unit square slab, axes (x, y, one cell) → face velocities."""
+    n = shape[0]
+    xf = np.arange(n + 1) * h
+    xc = (np.arange(n) + 0.5) * h
+    c = np.cos(np.pi * t / period)
+    u = -np.sin(np.pi * xf[:, None]) ** 2 * np.sin(2 * np.pi * xc[None, :]) * c
+    v = np.sin(np.pi * xf[None, :]) ** 2 * np.sin(2 * np.pi * xc[:, None]) * c
+    return u[:, :, None], v[:, :, None], np.zeros((n, n, 2))
+
+
+@pytest.mark.parametrize("uniform", [True, False])
+def test_energy_moves_with_the_vof_fluxes(tables, uniform):
+    """A molten disc in gas carried by the reversed vortex: the energy in the box is conserved to
+    round-off and, when the melt and gas share one temperature, it stays exactly isothermal."""
+    n, h = 48, 1.0 / 48
+    xc = (np.arange(n) + 0.5) * h
+    X, Y = np.meshgrid(xc, xc, indexing="ij")
+    r = np.sqrt((X - 0.5) ** 2 + (Y - 0.75) ** 2)
+    f = np.clip((0.15 - r) / h + 0.5, 0, 1)[:, :, None].copy()
+    T = np.full(f.shape, 2500.0) if uniform else (2000.0 + 800.0 * X + 300.0 * Y)[:, :, None].copy()
+    tb = tables
+    hv = np.empty_like(f)
+    for idx in np.ndindex(f.shape):
+        hv[idx] = f[idx] * np.interp(T[idx], tb.T0 + tb.dT * np.arange(tb.h1.size), tb.h1) + (1 - f[idx]) * tb.rho_c2 * (T[idx] - tb.T0)
+    E0 = hv.sum()
+    adv = VOFAdvection(f.shape, (h, h, 1.0))
+    dt, t = 0.4 * h, 0.0
+    Tcur, Tn = T.copy(), np.empty_like(T)
+
+    def hook(axis, U, flux, c, r_):
+        energy_sweep(hv, Tcur, T, c, U, flux, axis, r_, tb.h1, tb.rho_c2, tb.T0, tb.dT)
+        temperature_of(hv, f, Tcur, tb.h1, tb.rho_c2, tb.T0, tb.dT, Tn)
+        Tcur[:] = Tn
+    for _ in range(20):
+        adv.step(f, *_vortex_faces(f.shape, h, t + 0.5 * dt), dt, after_sweep=hook)
+        t += dt
+    drift = abs(hv.sum() - E0) / E0
+    spread = np.abs(Tcur - 2500.0).max() if uniform else float("nan")
+    print(f"energy drift {drift:.1e}; isothermal spread {spread:.1e} K")
+    assert drift <= 1e-12
+    if uniform:
+        assert spread <= 1e-8
