@@ -115,6 +115,58 @@ def pressure_solve() -> None:
           f"to 1e-6 (cold): {it_6} iterations {t_6 / t_sweep:.0f} sweeps; one sweep {t_sweep * 1e3:.2f} ms; target ≤ 50 sweeps")
 
 
+def flow_step_speed(bw: float) -> None:
+    """One flow step (flow/solver.py, all terms on) on the paper's 180×100×55 grid at 4 µm: a Ti-6Al-4V plate
+    with a molten pool of radius 60 µm under gas; the active region (the pool's box plus the band) against the
+    whole grid. Reports seconds per step, the pressure solve in plain-stencil sweeps and the step against a
+    bandwidth floor: the bytes the step must move at least (α1, T, h read and written, three velocity
+    components and p read and written, 8 bytes each: ~14 arrays × 8 B per cell) over the triad bandwidth."""
+    from slmflow.config import Flow
+    from slmflow.flow.active_region import active_box
+    from slmflow.flow.melt_flow import flow_properties
+    from slmflow.flow.solver import FlowSolver, FlowState, FlowTerms
+    from slmflow.config import validate_scene
+    from slmflow.materials import load_material
+    mat = load_material("Ti6Al4V")
+    sc = validate_scene({"domain": {"size_um": [720, 400, 220], "cell_um": 4, "substrate_um": 120},
+                         "laser": {"power_W": 200, "radius_um": 70, "speed_m_per_s": 0.6},
+                         "scan": {"start_um": [100, 200], "length_um": 500}, "physics": {"flow": True},
+                         "numerics": {"t_end_us": 1, "checkpoint_every_us": 1}})
+    nz, ny, nx, h = 55, 100, 180, 4e-6
+    z, y, x = ((np.arange(n) + 0.5) * h for n in (nz, ny, nx))
+    Z, Y, X = np.meshgrid(z, y, x, indexing="ij")
+    top = 30 * h
+    f = (Z < top).astype(float)
+    r = np.sqrt((X - 0.6 * x[-1]) ** 2 + (Y - 0.5 * y[-1]) ** 2 + (Z - top) ** 2)
+    T = np.where(r < 60e-6, 2400.0 - 8e6 * r, 1200.0)
+    box = active_box(f, T, mat.spec.solidus_K - Flow().active_margin_K, Flow().active_band_cells)
+    fb, Tb = f[box].copy(), T[box].copy()
+    solver = FlowSolver(flow_properties(sc, mat), FlowTerms(), h)
+    st = FlowState.zeros(fb.shape)
+    solver.step(st, fb, Tb, 1e-7)                                   # compile and start the flow
+    n, t = 5, time.perf_counter()
+    its = []
+    for _ in range(n):
+        solver.step(st, fb, Tb, 1e-7)
+        its.append((solver.stats["pressure_iterations"], solver.stats["viscous_iterations"]))
+    dt_step = (time.perf_counter() - t) / n
+    a, out = np.random.rand(*fb.shape), np.zeros(fb.shape)
+    laplacian_sweep(a, out)
+    t_sweep = min(_timed(lambda: laplacian_sweep(a, out)) for _ in range(20))
+    t = time.perf_counter()
+    from slmflow.flow.multigrid import PressureSolver
+    from slmflow.flow.projection import face_mean
+    ps = PressureSolver(tuple(1.0 / q for q in face_mean(fb * 4420 + (1 - fb))), h)
+    phi = np.zeros(fb.shape)
+    ps.solve(np.random.default_rng(0).normal(size=fb.shape), phi, tol=Flow().pressure_tol)
+    t_p = time.perf_counter() - t
+    floor = 14 * 8 * fb.size / bw
+    print(f"  active region {fb.shape} = {fb.size} cells of {f.size} ({fb.size / f.size:.1%}); {dt_step:.3f} s per flow step "
+          f"(pressure {its[-1][0]} it, viscous CG {its[-1][1]} it); one pressure solve (build + solve to "
+          f"{Flow().pressure_tol:g}) {t_p / t_sweep:.0f} plain-stencil sweeps of the box (target ≤ 50); step = "
+          f"{dt_step / floor:.0f}× the bandwidth floor {floor * 1e3:.2f} ms (target ≤ 3×)")
+
+
 def static_droplet_bench() -> None:
     """The static Ti-6Al-4V droplet of issue 3 §3 for the full 20 µs: Laplace pressure and spurious velocity."""
     from slmflow.flow.capillary_cases import static_droplet
@@ -386,6 +438,8 @@ def main() -> None:
     dem_speed()
     print("(d) powder: gas on/off, spread-layer packing over seeds")
     powder_gas_and_seeds()
+    print("(h) flow step on the paper's grid, active region")
+    flow_step_speed(bw)
     print("(f) pressure Poisson solve (MGPCG)")
     pressure_solve()
     print("(g) static droplet, 20 µs")

@@ -1,24 +1,27 @@
-# Default study of `make demo`: conduction-only single tracks on a bare Ti-6Al-4V plate, laser power x
-# energy distribution. Coarse (10 um cells) so the whole study finishes in a few minutes on 2 cores.
+# Default study of `make demo`: single tracks on a bare Ti-6Al-4V plate, laser power x energy distribution x
+# physics (conduction only / with melt-pool flow). Coarse (10 um cells) so the whole study finishes in about
+# ten minutes on 2 cores; the flow cases take ~3 min each, the conduction cases seconds.
 name: demo
 description: >
-  Single laser tracks on a bare Ti-6Al-4V plate (thermal model: conduction, latent heat, surface losses),
-  laser power x energy distribution (Gaussian / uniform top hat of the same radius and power).
+  Single laser tracks on a bare Ti-6Al-4V plate (thermal model: conduction, latent heat, surface losses;
+  with physics.flow also the melt-pool flow: surface tension, Marangoni, recoil, Darcy), laser power x
+  energy distribution (Gaussian / uniform top hat of the same radius and power) x physics.
 base:
   material: Ti6Al4V
-  domain: {size_um: [800, 300, 250], cell_um: 10, substrate_um: 200}
+  domain: {size_um: [560, 300, 250], cell_um: 10, substrate_um: 200}
   laser:
     power_W: 200
     radius_um: 70            # D_L = 140 um (paper Table 3)
     distribution: gaussian
     speed_m_per_s: 0.6       # paper Table 3
     absorptivity: 0.4        # a typical measured value for Ti-6Al-4V at 1 um; the paper's model is 1.0
-  scan: {tracks: 1, start_um: [100, 150], length_um: 600}
+  scan: {tracks: 1, start_um: [100, 150], length_um: 360}
   physics: {evaporation: true, radiation: true, convection: true}
-  numerics: {t_end_us: 1000, checkpoint_every_us: 100}
+  numerics: {t_end_us: 600, checkpoint_every_us: 100}
 sweep:
-  laser.power_W: [150, 200, 300]
+  laser.power_W: [150, 300]
   laser.distribution: [gaussian, uniform]
+  physics.flow: [false, true]
 # Powder stages (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread layer.
 # Not yet coupled to the melt cases above (that is the powder-melting issue); shown as its own figures/table.
 powder:

@@ -1,8 +1,15 @@
-"""Per-case metrics from a melt checkpoint: the quasi-steady melt-pool size and the energy balance.
+"""Per-case metrics from a melt checkpoint: the quasi-steady melt-pool size, the energy balance and, with
+flow, the surface of the solidified track.
 
 Quasi-steady window: the diagnostics samples of the last track from half its duration to its end (the
 pool has then travelled ≥ 1.5 beam diameters at the paper's settings). The reported size is the mean
 over the window; ``*_spread`` is (max − min)/mean over it, a check that the window was steady.
+
+Surface (flow cases; the conduction-only surface is the flat plate): the surface height of a column is
+its metal Σ_z α1 Δz; along the track's centre line, over the middle of the track (from one beam radius after
+the start to one before the end), the mean height change against the plate, and the ripple spacing and
+amplitude from the centre-line profile: the wavelength of the largest peak of the profile's periodogram
+(linear trend removed) and the rms of the detrended profile.
 """
 
 from __future__ import annotations
@@ -51,8 +58,33 @@ def melt_metrics(ds: xr.Dataset) -> dict:
     out["distribution"] = scene.laser.distribution
     out["cell_um"] = scene.domain.cell_um
     out["flow"] = scene.physics.flow
+    out["width_depth_ratio"] = out["width_um"] / out["depth_um"] if out["depth_um"] > 0 else float("nan")
+    out.update(surface_metrics(ds, scene, path))
     out["hatch_um"] = scene.scan.hatch_um
     out["tracks"] = scene.scan.tracks
+    return out
+
+
+def surface_metrics(ds: xr.Dataset, scene: Scene, path: ScanPath) -> dict:
+    """Mean height change and centre-line ripples of the final surface (see the module docstring) [µm]."""
+    dx = scene.cell_m
+    height = ds["alpha1"].values.sum(axis=0) * dx                  # (y, x)
+    plate = scene.domain.substrate_um * 1e-6
+    x = ds["x"].values
+    y0 = scene.scan.start_um[1] * 1e-6
+    x0, L, R = scene.scan.start_um[0] * 1e-6, scene.scan.length_um * 1e-6, scene.laser.radius_um * 1e-6
+    j = int(np.clip(np.floor(y0 / dx), 0, height.shape[0] - 1))
+    sel = (x >= x0 + R) & (x <= x0 + L - R)
+    prof = height[j, sel]
+    out = {"height_change_um": float((prof.mean() - plate) * 1e6) if prof.size else float("nan"),
+           "ripple_spacing_um": float("nan"), "ripple_amplitude_um": float("nan")}
+    if prof.size >= 8 and np.ptp(prof) > 0:
+        xs = x[sel]
+        detr = prof - np.polyval(np.polyfit(xs, prof, 1), xs)
+        power = np.abs(np.fft.rfft(detr)) ** 2
+        k = int(np.argmax(power[1:])) + 1
+        out["ripple_spacing_um"] = float(prof.size * dx / k * 1e6)
+        out["ripple_amplitude_um"] = float(detr.std() * 1e6)
     return out
 
 

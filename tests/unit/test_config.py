@@ -67,10 +67,10 @@ def test_schema_in_sync():
 
 def test_studies_expand_with_stable_ids():
     st = load_study(ROOT / "config" / "studies" / "demo.yaml")
-    assert len(st.cases) == 6
+    assert len(st.cases) == 8      # power × distribution × physics.flow
     again = load_study(ROOT / "config" / "studies" / "demo.yaml")
     assert [c.id for c in st.cases] == [c.id for c in again.cases]
-    assert len({c.id for c in st.cases}) == 6
+    assert len({c.id for c in st.cases}) == 8
     paper = load_study(ROOT / "config" / "studies" / "paper_single_track.yaml")
     assert {c.scene.domain.cell_um for c in paper.cases} == {4.0}
 

@@ -99,3 +99,59 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
             "max_divergence_per_s": float(np.abs(div).max()), "steps": steps, "dt_s": t_end / steps,
             "pressure_iterations_per_step": iters / steps, "wall_s": wall, "cells": f.size,
             "laplace_number": sigma * rho1 * 2 * R / mu1 ** 2, "velocity_history": history}
+
+
+def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float = 0.05, periods: float = 1.5,
+                        box_diameters: float = 1.6, material: str = "Ti6Al4V") -> dict:
+    """A Ti-6Al-4V droplet (in the light gas, ρ 4420 : 1) released from the l = 2 shape r = R(1 + ε P2(cos θ))
+    and run by the melt-pool FlowSolver (surface tension only, no gravity): the period of the oscillation of
+    its z-extent, from the first two maxima of the deviation of ⟨z²⟩ − ⟨x²⟩, against Rayleigh/Lamb,
+    ω² = l(l − 1)(l + 2) σ/(ρ R³) = 8σ/(ρR³) for a drop in a void."""
+    from .solver import FlowProperties, FlowSolver, FlowState, FlowTerms
+    mat = load_material(material).spec
+    rho1, sigma = mat.density_kg_per_m3[0].poly[0], mat.surface_tension_N_per_m
+    h, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
+    N = int(round(box_diameters * D_um / dx_um))
+    x = (np.arange(N) + 0.5) * h
+    c = tuple((0.5 * N + o) * h for o in CENTRE_OFFSET_CELLS)
+
+    def phi(X, Y, Z):
+        r = np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2) + 1e-30
+        mu = (Z - c[2]) / r
+        return R * (1 + amplitude * 0.5 * (3 * mu ** 2 - 1)) - r
+    f = volume_fraction_of(phi, 8, x, x, x, h, h, h)
+    props = FlowProperties(rho1=rho1, rho2=mat.gas.density_kg_per_m3, mu2=mat.gas.viscosity_Pa_s,
+                           mu1_of_T=lambda T: np.full_like(T, mat.viscosity_liquidus_Pa_s),
+                           melt_fraction_of_T=lambda T: np.ones_like(T), sigma=sigma, dsigma_dT=0.0,
+                           recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
+    solver = FlowSolver(props, FlowTerms(advection=True, surface_tension=True, marangoni=False, recoil=False,
+                                         darcy=False, gravity=False), h)
+    st = FlowState.zeros(f.shape)
+    T = np.full(f.shape, 2500.0)
+    omega = math.sqrt(8 * sigma / (rho1 * R ** 3))
+    period = 2 * math.pi / omega
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    vol0 = f.sum()
+
+    def shape_moment(f):
+        m = f.sum()
+        cz, cx = (f * Z).sum() / m, (f * X).sum() / m
+        return float((f * ((Z - cz) ** 2 - (X - cx) ** 2)).sum() / m)
+    t, ts, ms = 0.0, [0.0], [shape_moment(f)]
+    t0 = time.perf_counter()
+    while t < periods * period:
+        dt = STEP_SAFETY * solver.stable_dt(st)
+        solver.step(st, f, T, dt)
+        t += dt
+        ts.append(t)
+        ms.append(shape_moment(f))
+    ts, ms = np.array(ts), np.array(ms)
+    # the moment starts at a maximum (prolate); the next maximum is one period later
+    late = ts > 0.5 * period
+    i = int(np.argmax(np.where(late, ms, -np.inf)))
+    k = max(1, min(i, ts.size - 2))                           # parabola through the peak and its neighbours
+    a, b, _ = np.polyfit(ts[k - 1:k + 2], ms[k - 1:k + 2], 2)
+    t_peak = -b / (2 * a)
+    return {"period_s": t_peak, "period_exact_s": period, "period_rel_error": t_peak / period - 1,
+            "volume_rel_error": float(abs(f.sum() - vol0) / vol0), "steps": ts.size - 1,
+            "wall_s": time.perf_counter() - t0, "cells": f.size, "max_velocity_m_per_s": solver.umax}

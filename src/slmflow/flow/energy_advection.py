@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..thermal import _lerp, invert_enthalpy
+from ..thermal import invert_enthalpy
 
 
 @njit(cache=True)
@@ -54,7 +54,10 @@ def energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
                     ck = up
                 Tu = T[ci, cj, ck]
                 fm = flux[i, j, k]
-                E[i, j, k] = fm * _lerp(H1, Tu, T0, inv) + (s - fm) * c2 * (Tu - T0)
+                x = (Tu - T0) * inv                   # H1(Tu), the table's linear interpolation, inline
+                q = min(max(int(x), 0), H1.size - 2)
+                H = H1[q] + (x - q) * (H1[q + 1] - H1[q])
+                E[i, j, k] = fm * H + (s - fm) * c2 * (Tu - T0)
     nx, ny, nz = hv.shape
     for i in range(nx):
         for j in range(ny):
@@ -70,7 +73,10 @@ def energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
                     du = U[i, j, k + 1] - U[i, j, k]
                 Ti = Tn[i, j, k]
                 ci_ = c[i, j, k]
-                hv[i, j, k] += -dE + (ci_ * _lerp(H1, Ti, T0, inv) + (1.0 - ci_) * c2 * (Ti - T0)) * du * r
+                x = (Ti - T0) * inv
+                q = min(max(int(x), 0), H1.size - 2)
+                H = H1[q] + (x - q) * (H1[q + 1] - H1[q])
+                hv[i, j, k] += -dE + (ci_ * H + (1.0 - ci_) * c2 * (Ti - T0)) * du * r
 
 
 @njit(cache=True)

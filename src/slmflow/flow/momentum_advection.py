@@ -28,34 +28,23 @@ def _minmod(a, b):
     return a if abs(a) < abs(b) else b
 
 
-@njit(cache=True)
-def _mirror(i, n):
-    """(index, sign) of a ghost past a no-slip wall on an axis of n cells: the mirror cell, negated."""
-    if i < 0:
-        return -1 - i, -1.0
-    if i >= n:
-        return 2 * n - 1 - i, -1.0
-    return i, 1.0
+GHOST = 2
 
 
-@njit(cache=True)
-def _get(Ua, i, j, k):
-    """Ua at (i, j, k) with the wall ghosts of the a-frame: along a (faces 0..n0, the walls at 0 and n0
-    hold 0) a ghost is −u of the face mirrored about the wall; along b and c it is −u of the mirror cell."""
-    n0 = Ua.shape[0] - 1
-    sgn = 1.0
-    ii = np.int64(i)                 # a prange index is unsigned: signed arithmetic from here on
-    if ii < 0:
-        ii = -ii
-        sgn = -1.0
-    elif ii > n0:
-        ii = 2 * n0 - ii
-        sgn = -1.0
-    jj, sj = _mirror(np.int64(j), Ua.shape[1])
-    kk, sk = _mirror(np.int64(k), Ua.shape[2])
-    if ii < 0 or ii > n0 or jj < 0 or jj >= Ua.shape[1] or kk < 0 or kk >= Ua.shape[2]:
-        return 0.0
-    return sgn * sj * sk * Ua[ii, jj, kk]
+def _padded(Ua: np.ndarray) -> np.ndarray:
+    """Ua (frame a = axis 0) with two ghost layers on every side: along a the faces mirror about the wall
+    face (which holds 0), along b and c the cells mirror about the wall; each ghost is the negated mirror
+    (no slip). Kernels read the padded array directly: a helper taking arrays costs ~90 ns a call in a
+    serial loop (array reference counting), far more than the arithmetic (measured)."""
+    P = np.pad(Ua, ((GHOST, GHOST), (0, 0), (0, 0)), mode="reflect")
+    P = np.pad(P, ((0, 0), (GHOST, GHOST), (GHOST, GHOST)), mode="symmetric")
+    P[:GHOST] *= -1.0
+    P[-GHOST:] *= -1.0
+    P[:, :GHOST] *= -1.0
+    P[:, -GHOST:] *= -1.0
+    P[:, :, :GHOST] *= -1.0
+    P[:, :, -GHOST:] *= -1.0
+    return P
 
 
 @njit(cache=True, inline="always")
@@ -70,27 +59,27 @@ def _upwind_derivative(m2, m1, c0, p1, p2, vel):
 
 
 @njit(cache=True, parallel=True)
-def advect_component(Ua, Ub, Uc, inv_h, out):
-    """out = (u·∇) u_a on the interior a-faces (0 on the wall faces), in the frame a = axis 0, b = 1, c = 2."""
-    n0 = Ua.shape[0] - 1
-    n1, n2 = Ua.shape[1], Ua.shape[2]
+def advect_component(P, Ub, Uc, inv_h, out):
+    """out = (u·∇) u_a on the interior a-faces (0 on the wall faces), in the frame a = axis 0, b = 1, c = 2;
+    P is u_a with its ghost layers (_padded)."""
+    n0 = out.shape[0] - 1
+    n1, n2 = out.shape[1], out.shape[2]
+    g = 2
     for i in prange(n0 + 1):
         for j in range(n1):
             for k in range(n2):
                 if i == 0 or i == n0:
                     out[i, j, k] = 0.0
                     continue
-                ua = Ua[i, j, k]
+                I, J, K = i + g, j + g, k + g
+                ua = P[I, J, K]
                 ub = 0.25 * (Ub[i - 1, j, k] + Ub[i - 1, j + 1, k] + Ub[i, j, k] + Ub[i, j + 1, k])
                 uc = 0.25 * (Uc[i - 1, j, k] + Uc[i - 1, j, k + 1] + Uc[i, j, k] + Uc[i, j, k + 1])
-                acc = ua * _upwind_derivative(_get(Ua, i - 2, j, k), _get(Ua, i - 1, j, k), ua,
-                                              _get(Ua, i + 1, j, k), _get(Ua, i + 2, j, k), ua)
+                acc = ua * _upwind_derivative(P[I - 2, J, K], P[I - 1, J, K], ua, P[I + 1, J, K], P[I + 2, J, K], ua)
                 if n1 > 1:
-                    acc += ub * _upwind_derivative(_get(Ua, i, j - 2, k), _get(Ua, i, j - 1, k), ua,
-                                                   _get(Ua, i, j + 1, k), _get(Ua, i, j + 2, k), ub)
+                    acc += ub * _upwind_derivative(P[I, J - 2, K], P[I, J - 1, K], ua, P[I, J + 1, K], P[I, J + 2, K], ub)
                 if n2 > 1:
-                    acc += uc * _upwind_derivative(_get(Ua, i, j, k - 2), _get(Ua, i, j, k - 1), ua,
-                                                   _get(Ua, i, j, k + 1), _get(Ua, i, j, k + 2), uc)
+                    acc += uc * _upwind_derivative(P[I, J, K - 2], P[I, J, K - 1], ua, P[I, J, K + 1], P[I, J, K + 2], uc)
                 out[i, j, k] = acc * inv_h
 
 
@@ -105,7 +94,8 @@ def advection(U: tuple[np.ndarray, ...], h: float, out: tuple[np.ndarray, ...]) 
     for a in range(3):
         perm = FRAMES[a]
         Ua, Ub, Uc = (U[p].transpose(perm) for p in perm)
-        (advect_component if Ua.size >= PARALLEL_MIN_FACES else _advect_serial)(Ua, Ub, Uc, 1.0 / h, out[a].transpose(perm))
+        kern = advect_component if Ua.size >= PARALLEL_MIN_FACES else _advect_serial
+        kern(_padded(Ua), Ub, Uc, 1.0 / h, out[a].transpose(perm))
 
 
 def advection_dt(U: tuple[np.ndarray, ...], h: float) -> float:
