@@ -1,5 +1,6 @@
-"""Melt-pool flow (paper §2.2), under construction: geometric VOF advection (vof.py, plic.py), the
-pressure solver (multigrid.py), height-function curvature (curvature.py), balanced-force surface tension
-(surface_tension.py), MAC projection pieces (projection.py) and verification drivers (vof_cases.py,
-capillary_cases.py). The flow step of the melt stage that joins them with momentum advection, implicit
-viscosity, Marangoni, recoil and Darcy is not built yet (`physics.flow` is refused by the config)."""
+"""Melt-pool flow (paper §2.2): the flow step (solver.py, its order written there) and its terms — implicit
+viscosity with Darcy damping (viscosity.py, darcy.py), momentum advection (momentum_advection.py), surface
+tension (surface_tension.py, curvature.py), Marangoni (marangoni.py), recoil (recoil.py), the pressure
+solve (multigrid.py, projection.py), VOF advection (vof.py, plic.py) and the energy it carries
+(energy_advection.py); melt_flow.py runs it on the melt stage's active region (active_region.py);
+verification drivers in vof_cases.py and capillary_cases.py."""

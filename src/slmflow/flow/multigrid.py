@@ -164,8 +164,9 @@ def _prolong_add(ec, e):
                 e[i, j, k] += ec[i // 2, j // 2, k // 2]
 
 
-#: Grids smaller than this run the serial copies of the kernels: a parallel launch costs more than the
-#: work on a coarse level or a small active region (measured ~0.5 ms per call on 2 cores).
+#: Grids smaller than this run the serial copies of the kernels: on 2 cores the parallel ones are slower
+#: on a coarse level or a small active region (the flow step on a 33 k-cell box: 0.27 s with the
+#: threshold at 4096 cells, 0.09 s at 32768; bench (h)).
 PARALLEL_MIN_CELLS = 32768
 _apply_serial = njit(cache=True)(apply_operator.py_func)
 _rbgs_serial = njit(cache=True, fastmath={"contract", "arcp", "nsz"})(_rbgs.py_func)
