@@ -1,6 +1,6 @@
 # Default study of `make demo`: single tracks on a bare Ti-6Al-4V plate, laser power x energy distribution x
 # physics (conduction only / with melt-pool flow). Coarse (10 um cells) so the whole study finishes in about
-# ten minutes on 2 cores; the flow cases take ~3 min each, the conduction cases seconds.
+# ten minutes on 2 cores; the flow cases take ~2-3 min each, the conduction cases seconds.
 name: demo
 description: >
   Single laser tracks on a bare Ti-6Al-4V plate (thermal model: conduction, latent heat, surface losses;
@@ -19,7 +19,7 @@ base:
   physics: {evaporation: true, radiation: true, convection: true}
   numerics: {t_end_us: 600, checkpoint_every_us: 100}
 sweep:
-  laser.power_W: [150, 300]
+  laser.power_W: [150, 200]
   laser.distribution: [gaussian, uniform]
   physics.flow: [false, true]
 # Powder stages (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread layer.
