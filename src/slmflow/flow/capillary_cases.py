@@ -17,7 +17,7 @@ from .curvature import curvature
 from .multigrid import PressureSolver
 from .plic import volume_fraction_of
 from .projection import correct, divergence, face_density, face_mean, viscous_component
-from .surface_tension import csf_face_forces
+from .surface_tension import capillary_dt, csf_face_forces
 from .vof import VOFAdvection
 
 #: Fraction of the capillary and viscous time-step limits used.
@@ -28,11 +28,6 @@ PRESSURE_TOL = 1e-10
 CENTRE_OFFSET_CELLS = (0.13, -0.21, 0.07)
 #: Explicit diffusion in 3-D is stable for Δt ≤ Δx² / (2 · 3 · ν).
 EXPLICIT_DIFFUSION_DENOMINATOR = 6.0
-
-
-def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
-    """Brackbill (1992): Δt ≤ √((ρ1 + ρ2) Δx³ / (4π σ))."""
-    return math.sqrt((rho1 + rho2) * h ** 3 / (4 * math.pi * sigma))
 
 
 def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.0, box_diameters: float = 2.4,

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .projection import face_mean
+from .projection import face_mean, zero_walls
 
 
 def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.ndarray, dsigma_dT: float,
@@ -31,14 +31,7 @@ def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.n
     faces = []
     for a in range(3):
         fa = face_mean(comps[a])[a]
-        _zero_walls(fa, a)
+        zero_walls(fa, a)
         faces.append(fa)
     return tuple(faces)
 
-
-def _zero_walls(fa: np.ndarray, axis: int) -> None:
-    sl = [slice(None)] * 3
-    sl[axis] = 0
-    fa[tuple(sl)] = 0.0
-    sl[axis] = -1
-    fa[tuple(sl)] = 0.0

@@ -19,6 +19,7 @@ from ..errors import NumericalError
 from ..materials import Material, PropertyTables
 from .active_region import active_box, face_slices
 from .energy_advection import temperature_of
+from .projection import zero_walls
 from .solver import Energy, FlowProperties, FlowSolver, FlowState, FlowTerms
 
 #: α1 may leave [0, 1] by this much (round-off of the split VOF) before a step counts as failed.
@@ -74,11 +75,7 @@ class MeltFlow:
         U = []
         for a, x in enumerate(self.state.U):
             ub = x[face_slices(box, a)].copy()
-            sl = [slice(None)] * 3
-            sl[a] = 0
-            ub[tuple(sl)] = 0.0
-            sl[a] = -1
-            ub[tuple(sl)] = 0.0
+            zero_walls(ub, a)                 # the box's sides are walls
             U.append(ub)
         st = FlowState(tuple(U), self.state.p[box].copy())
         tb = self.tables

@@ -30,6 +30,15 @@ def face_mean(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tuple(out)
 
 
+def zero_walls(x: np.ndarray, axis: int) -> None:
+    """Zero a face array of component `axis` on the box's two walls normal to it (in place)."""
+    sl = [slice(None)] * 3
+    sl[axis] = 0
+    x[tuple(sl)] = 0.0
+    sl[axis] = -1
+    x[tuple(sl)] = 0.0
+
+
 def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """ρ on the faces from the cells' ρ = α1 ρ1 + (1 − α1) ρ2 (face_mean)."""
     return face_mean(alpha * rho1 + (1.0 - alpha) * rho2)

@@ -38,19 +38,14 @@ from .energy_advection import dissipation, energy_sweep, temperature_of
 from .marangoni import marangoni_face_forces
 from .momentum_advection import advection, advection_dt
 from .multigrid import PressureSolver
-from .projection import correct, divergence, face_mean
+from .projection import correct, divergence, face_mean, zero_walls
 from .recoil import recoil_face_forces
-from .surface_tension import csf_face_forces
+from .surface_tension import capillary_dt, csf_face_forces
 from .viscosity import VISCOUS_TOL, ViscousSolve
 from .vof import MAX_SWEEP_COURANT, VOFAdvection
 
 #: Relative residual of the pressure solve.
 PRESSURE_TOL = 1e-8
-
-
-def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
-    """Brackbill (1992): Δt ≤ √((ρ1 + ρ2) Δx³ / (4π σ))."""
-    return math.sqrt((rho1 + rho2) * h ** 3 / (4 * math.pi * sigma))
 
 
 @dataclass(frozen=True)
@@ -192,7 +187,7 @@ class FlowSolver:
                 r -= rho_f[a] * pr.gravity
             sl_in, sl_lo, sl_hi = _interior(a)
             r[sl_in] -= (p[sl_hi] - p[sl_lo]) / h
-            _zero_walls(r, a)
+            zero_walls(r, a)
             rhs.append(r)
         # 4. implicit viscosity (+ Darcy)
         diag = tuple(r / dt + (D_f[a] if D_f is not None else 0.0) for a, r in enumerate(rho_f))
@@ -242,10 +237,3 @@ def _interior(a: int):
     sl_in[a], sl_lo[a], sl_hi[a] = slice(1, -1), slice(0, -1), slice(1, None)
     return tuple(sl_in), tuple(sl_lo), tuple(sl_hi)
 
-
-def _zero_walls(x: np.ndarray, a: int) -> None:
-    sl = [slice(None)] * 3
-    sl[a] = 0
-    x[tuple(sl)] = 0.0
-    sl[a] = -1
-    x[tuple(sl)] = 0.0

@@ -16,6 +16,11 @@ import math
 from numba import njit
 
 
+def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
+    """This term's stable step (Brackbill et al. 1992): Δt ≤ √((ρ1 + ρ2) Δx³ / (4π σ)) [s]."""
+    return math.sqrt((rho1 + rho2) * h ** 3 / (4 * math.pi * sigma))
+
+
 @njit(cache=True, inline="always")
 def _face_kappa(ka, kb):
     if math.isnan(ka):
