@@ -180,3 +180,36 @@ def test_energy_moves_with_the_vof_fluxes(tables, uniform):
     assert drift <= 1e-12
     if uniform:
         assert spread <= 1e-8
+
+
+def test_recoil_pushes_a_hot_patch_down_with_the_pressure_of_eq8():
+    """A molten plate with a surface patch held at 3500 K (above boiling): after 0.1 µs the pressure jump
+    across the surface at the patch centre matches p_recoil(3500 K) of Eq. 8 (1.27e5 Pa with L_v = 4.7e6
+    J/kg, VALIDATION.md) within 5 %, and the surface there moves down. (The jump falls below p_r as the
+    depression accelerates: −16 % at 0.5 µs on a patch of radius 5 cells.)"""
+    nz, ny, nx, h = 20, 32, 32, 4e-6
+    z = (np.arange(nz) + 0.5) * h
+    y = (np.arange(ny) + 0.5 - ny / 2) * h
+    x = (np.arange(nx) + 0.5 - nx / 2) * h
+    Z, Y, X = np.meshgrid(z, y, x, indexing="ij")
+    top = 10 * h
+    f = (Z < top).astype(float)
+    patch = X ** 2 + Y ** 2 < (10 * h) ** 2
+    T = np.where(patch, 3500.0, 2200.0)
+    props = _props(S.viscosity_solidus_Pa_s, mu1_of_T=lambda T: np.full_like(T, S.viscosity_liquidus_Pa_s))
+    solver = FlowSolver(props, FlowTerms(marangoni=False), h)
+    st = FlowState.zeros(f.shape)
+    t = 0.0
+    while t < 0.1e-6 * (1 - 1e-9):
+        dt = min(0.5 * solver.stable_dt(st), 0.1e-6 - t)
+        solver.step(st, f, T, dt)
+        t += dt
+    j, i = ny // 2, nx // 2
+    dp = st.p[9, j, i] - st.p[10, j, i]                     # the top metal cell against the gas above it
+    pr = float(TI.recoil_pressure(3500.0, 101000.0))
+    w_surface = st.U[0][10, j, i]
+    print(f"recoil: Δp across the patch {dp:.4g} Pa vs p_recoil(3500 K) {pr:.4g} Pa ({dp / pr - 1:+.3f}); "
+          f"surface velocity {w_surface:.3f} m/s")
+    assert pr == pytest.approx(1.27e5, rel=0.01)
+    assert dp == pytest.approx(pr, rel=0.05)
+    assert w_surface < 0
