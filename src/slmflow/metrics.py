@@ -9,7 +9,8 @@ Surface (flow cases; the conduction-only surface is the flat plate): the surface
 its metal Σ_z α1 Δz; along the track's centre line, over the middle of the track (from one beam radius after
 the start to one before the end), the mean height change against the plate, and the ripple spacing and
 amplitude from the centre-line profile: the wavelength of the largest peak of the profile's periodogram
-(linear trend removed) and the rms of the detrended profile.
+(linear trend removed; the window-long mode k = 1 is not a ripple and is left out) and the rms of the
+detrended profile.
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def surface_metrics(ds: xr.Dataset, scene: Scene, path: ScanPath) -> dict:
         xs = x[sel]
         detr = prof - np.polyval(np.polyfit(xs, prof, 1), xs)
         power = np.abs(np.fft.rfft(detr)) ** 2
-        k = int(np.argmax(power[1:])) + 1
+        k = int(np.argmax(power[2:])) + 2
         out["ripple_spacing_um"] = float(prof.size * dx / k * 1e6)
         out["ripple_amplitude_um"] = float(detr.std() * 1e6)
     return out

@@ -213,3 +213,20 @@ def test_recoil_pushes_a_hot_patch_down_with_the_pressure_of_eq8():
     assert pr == pytest.approx(1.27e5, rel=0.01)
     assert dp == pytest.approx(pr, rel=0.05)
     assert w_surface < 0
+
+
+def test_dissipation_is_the_work_of_the_viscous_operator():
+    """Σ Φ V = u·(−∇·τ(u)) V for a random field with μ over 12 decades: the heat the dissipation adds is
+    exactly the kinetic energy the discrete viscous term removes."""
+    from slmflow.flow.energy_advection import dissipation
+    rng = np.random.default_rng(3)
+    shape, h = (7, 6, 5), 1e-6
+    mu = np.exp(rng.uniform(-10, 17, shape))
+    U = _random_faces(rng, shape)
+    V = ViscousSolve(mu, tuple(np.ones(s) for s in _faces(shape)), h)
+    AU = tuple(np.empty(s) for s in _faces(shape))
+    V.apply(U, AU)
+    work = sum(np.vdot(u, au) - np.vdot(u, u) for u, au in zip(U, AU)) * h ** 3   # minus the unit diagonal
+    phi = dissipation(U, mu, h).sum() * h ** 3
+    print(f"dissipation {phi:.6e} W vs viscous work {work:.6e} W")
+    assert phi == pytest.approx(work, rel=1e-12)

@@ -12,6 +12,8 @@ from slmflow.io.checkpoint import read_checkpoint
 from slmflow.melt_model import MeltModel
 from slmflow.stages.melt import restart_path, run_melt
 
+from ..conftest import ROOT
+
 
 @pytest.fixture
 def flow_scene(small_scene_dict):
@@ -65,3 +67,63 @@ def test_flow_resume_matches_uninterrupted(tmp_path, flow_scene):
     for v in ("state_T", "state_h", "alpha1", "state_u", "state_v", "state_w", "state_p", "balance_error"):
         xr.testing.assert_identical(ref[v], res[v])
     assert res.attrs["steps"] == ref.attrs["steps"] and res.attrs["flow_steps"] == ref.attrs["flow_steps"]
+
+
+def test_hard_case_solid_like_viscosity_track(tmp_path, flow_scene):
+    """μs = 10^7.5 Pa s, the experimental solid-like viscosity the paper could not afford (it used 1.41), on
+    a melting track: no NaN, α1 bounded, metal volume and energy closed (issue 3 §4). Known gap, measured:
+    this runs at numerics.cfl = 0.3 but blows up after ~35 µs at 0.5 and 0.9 (speeds of 100 m/s and more),
+    so a limit that binds with solid-like viscosity is missing from the step controller."""
+    text = (ROOT / "config" / "materials" / "Ti6Al4V.yaml").read_text()
+    mat = tmp_path / "Ti6Al4V_mu7.5.yaml"
+    mat.write_text(text.replace("viscosity_solidus_Pa_s: 1.41", "viscosity_solidus_Pa_s: 3.1623e7"))
+    flow_scene["material"] = str(mat)
+    flow_scene["numerics"].update(t_end_us=60, cfl=0.3)
+    ds = read_checkpoint(run_melt(validate_scene(flow_scene), tmp_path / "m.nc", progress=False))
+    a0, a = ds["alpha1_snap"].values[0].astype(float), ds["alpha1"].values
+    drift = abs(a.sum() - a0.sum()) / a0.sum()
+    err = np.abs(ds["balance_error"].values).max()
+    print(f"μs = 10^7.5: volume drift {drift:.1e}, energy closure {err:.1e}, {ds.attrs['flow_steps']} flow steps, "
+          f"max speed {ds['max_speed'].values.max():.2f} m/s")
+    assert all(np.isfinite(ds[v].values).all() for v in ("state_u", "state_v", "state_w", "state_T"))
+    assert a.min() >= -1e-12 and a.max() <= 1 + 1e-12
+    assert drift <= 1e-10 and err <= 1e-2
+    assert ds.attrs["flow_steps"] > 0
+
+
+def test_hard_case_falling_droplet_hits_a_molten_plate():
+    """A Ti-6Al-4V droplet (D = 40 µm) at 3 m/s in the 4420× lighter gas falls onto a molten plate: 8 µs
+    through the impact without NaN, with α1 bounded and the metal volume conserved (issue 3 §4)."""
+    from slmflow.flow.plic import volume_fraction_of
+    from slmflow.flow.solver import FlowSolver, FlowState, FlowTerms
+    from slmflow.flow.melt_flow import flow_properties
+    sc = validate_scene({"domain": {"size_um": [96, 96, 120], "cell_um": 4, "substrate_um": 40},
+                         "laser": {"power_W": 100, "radius_um": 40, "speed_m_per_s": 1.0},
+                         "scan": {"start_um": [40, 48], "length_um": 10}, "physics": {"flow": True},
+                         "numerics": {"t_end_us": 1, "checkpoint_every_us": 1}})
+    from slmflow.materials import load_material
+    mat = load_material("Ti6Al4V")
+    h, R = 4e-6, 20e-6
+    nz, ny, nx = sc.domain.shape
+    z, y, x = ((np.arange(n) + 0.5) * h for n in (nz, ny, nx))
+    cz = 40e-6 + R + 8e-6
+    plate = lambda X, Y, Z: 40e-6 - Z  # noqa: E731
+    drop = lambda X, Y, Z: R - np.sqrt((X - 48.3e-6) ** 2 + (Y - 47.6e-6) ** 2 + (Z - cz) ** 2)  # noqa: E731
+    Zc, Yc, Xc = np.meshgrid(z, y, x, indexing="ij")
+    f = volume_fraction_of(lambda Z, Y, X: np.maximum(plate(X, Y, Z), drop(X, Y, Z)), 8, z, y, x, h, h, h)
+    T = np.full(f.shape, 2300.0)
+    solver = FlowSolver(flow_properties(sc, mat), FlowTerms(marangoni=False, recoil=False), h)
+    st = FlowState.zeros(f.shape)
+    in_drop = drop(Xc, Yc, Zc) > 0
+    st.U[0][1:-1][(in_drop[1:] | in_drop[:-1])] = -3.0
+    vol0, t = f.sum(), 0.0
+    while t < 8e-6 * (1 - 1e-9):
+        dt = min(0.5 * solver.stable_dt(st), 8e-6 - t)
+        solver.step(st, f, T, dt)
+        t += dt
+        assert np.isfinite(solver.umax)
+    drift = abs(f.sum() - vol0) / vol0
+    print(f"falling droplet: {solver.sweeps} VOF steps, max |u| now {solver.umax:.2f} m/s, α1 in "
+          f"[{f.min():.1e}, 1{f.max() - 1:+.1e}], volume drift {drift:.1e}")
+    assert f.min() >= -1e-12 and f.max() <= 1 + 1e-12
+    assert drift <= 1e-10

@@ -95,15 +95,35 @@ def temperature_of(hv, a, Tguess, H1, c2, T0, dT, T_out):
 
 
 def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float) -> np.ndarray:
-    """Φ [W/m³] at the cell centres."""
-    cc = [0.5 * (np.take(u, range(1, u.shape[a]), axis=a) + np.take(u, range(0, u.shape[a] - 1), axis=a))
-          for a, u in enumerate(U)]
+    """Φ [W/m³] at the cell centres, the discrete dissipation of the viscous operator (viscosity.py):
+    2μ (∂_a u_a)² in each cell from its two faces, and μ_e (∂_b u_a + ∂_a u_b)² on each edge (the edge's
+    harmonic μ_e, no-slip ghosts at the walls), a quarter of each edge to each of its four cells (a wall edge's
+    half volume to its two). Written this way the heat equals the kinetic energy the viscous term removes;
+    a cell-centred strain with the cell's μ would put a solid cell's μ = 10^7.5 Pa s on the melt's shear
+    next to it and heat that cell by 1e4 K in one step (measured)."""
+    from .viscosity import edge_viscosities
     phi = np.zeros_like(mu)
     for a in range(3):
-        phi += 2.0 * (np.diff(U[a], axis=a) / h) ** 2
-    for a in range(3):
-        for b in range(a + 1, 3):
-            g1 = np.gradient(cc[a], h, axis=b) if mu.shape[b] > 1 else 0.0
-            g2 = np.gradient(cc[b], h, axis=a) if mu.shape[a] > 1 else 0.0
-            phi += (g1 + g2) ** 2
-    return mu * phi
+        phi += 2.0 * mu * (np.diff(U[a], axis=a) / h) ** 2
+    E = edge_viscosities(mu)
+    for (a, b), Eab in E.items():
+        if mu.shape[a] == 1 or mu.shape[b] == 1:
+            continue                                     # a one-cell axis is a symmetry direction
+        s = _mirror_diff(U[a], b, h) + _mirror_diff(U[b], a, h)
+        e = Eab * s * s
+        acc = 0.0
+        for da in (0, 1):
+            for db in (0, 1):
+                sl = [slice(None)] * 3
+                sl[a] = slice(da, da + mu.shape[a])
+                sl[b] = slice(db, db + mu.shape[b])
+                acc = acc + e[tuple(sl)]
+        phi += 0.25 * acc
+    return phi
+
+
+def _mirror_diff(u: np.ndarray, axis: int, h: float) -> np.ndarray:
+    """∂u/∂x_axis on the edges along a cell direction of u, with the no-slip ghost −u past each wall."""
+    first = -np.take(u, [0], axis=axis)
+    last = -np.take(u, [-1], axis=axis)
+    return np.diff(np.concatenate([first, u, last], axis=axis), axis=axis) / h
