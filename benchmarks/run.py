@@ -167,6 +167,27 @@ def flow_step_speed(bw: float) -> None:
           f"{dt_step / floor:.0f}× the bandwidth floor {floor * 1e3:.2f} ms (target ≤ 3×)")
 
 
+def active_region_saving() -> None:
+    """Issue 3 §2: a coarse 100 W single track with flow, the flow on the active region (default band of 4
+    cells) against the flow on the whole grid (band 1000 cells): wall time, steps without flow, pool size."""
+    import tempfile
+    from slmflow.config import validate_scene
+    from slmflow.io.checkpoint import read_checkpoint
+    from slmflow.stages.melt import run_melt
+    base = {"domain": {"size_um": [400, 200, 150], "cell_um": 10, "substrate_um": 100},
+            "laser": {"power_W": 100, "radius_um": 40, "speed_m_per_s": 1.0, "absorptivity": 0.5},
+            "scan": {"start_um": [60, 100], "length_um": 280}, "physics": {"flow": True},
+            "numerics": {"t_end_us": 250, "checkpoint_every_us": 50}}
+    with tempfile.TemporaryDirectory() as tmp:
+        for band in (4, 1000):
+            ds = read_checkpoint(run_melt(validate_scene(dict(base, flow={"active_band_cells": band})),
+                                          Path(tmp) / f"m{band}.nc", progress=False))
+            a = ds.attrs
+            print(f"  band {band:4d} cells: {a['wall_time_s']:.1f} s wall, {a['flow_steps']} flow steps of {a['steps']}, "
+                  f"active region {a['flow_active_cells'] / a['flow_steps'] / a['cells']:.0%} of the grid on average, "
+                  f"pool W×D {ds['pool_width'].values.max() * 1e6:.0f}×{ds['pool_depth'].values.max() * 1e6:.0f} µm")
+
+
 def static_droplet_bench() -> None:
     """The static Ti-6Al-4V droplet of issue 3 §3 for the full 20 µs: Laplace pressure and spurious velocity."""
     from slmflow.flow.capillary_cases import static_droplet
@@ -440,6 +461,8 @@ def main() -> None:
     powder_gas_and_seeds()
     print("(h) flow step on the paper's grid, active region")
     flow_step_speed(bw)
+    print("(i) flow only where there is melt: active region against the whole grid")
+    active_region_saving()
     print("(f) pressure Poisson solve (MGPCG)")
     pressure_solve()
     print("(g) static droplet, 20 µs")
