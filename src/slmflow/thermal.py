@@ -22,8 +22,8 @@ Stable time step (this term's own limit): Δt ≤ cfl · min_i C_i Δx² / Σ_f 
 volumetric heat capacity (the latent part only adds capacity). The update kernel returns this bound for
 the conductivities it used; the step controller applies it to the next step.
 
-The advection term ∇·(Cρ_T u T) of Eq. 11 is the seam for the flow issue: it will enter as an extra
-flux in :func:`conduct_update` built only when physics.flow is on.
+The advection term ∇·(Cρ_T u T) of Eq. 11 and the viscous dissipation are not here: with physics.flow
+they move the same enthalpy with the VOF's own fluxes (flow/energy_advection.py), after this step.
 """
 
 from __future__ import annotations

@@ -9,8 +9,7 @@ velocity 0, no slip). With β = 1/ρ_f on the faces, a step is
 The viscous term here is ∇·(μ ∇u) per component, explicit, with μ = α1 μ1 + (1 − α1) μ2 in the cells, taken as is at the cell
 centres (the cells between two faces) and harmonically to the edges (four cells: a gas face beside
 a metal cell stays gas-like, so the explicit limit is set by the face's own fluid): enough for the capillary verification cases (Δt is capillary-limited there).
-The melt-pool solver needs the full stress ∇·(μ(∇u + ∇uᵀ)) implicit (solid-like μ up to 10^7.5 Pa s);
-that is not built yet.
+The melt-pool solver (solver.py) uses the full stress ∇·(μ(∇u + ∇uᵀ)) implicitly instead (viscosity.py).
 """
 
 from __future__ import annotations
