@@ -71,14 +71,14 @@ def test_flow_resume_matches_uninterrupted(tmp_path, flow_scene):
 
 def test_hard_case_solid_like_viscosity_track(tmp_path, flow_scene):
     """μs = 10^7.5 Pa s, the experimental solid-like viscosity the paper could not afford (it used 1.41), on
-    a melting track: no NaN, α1 bounded, metal volume and energy closed (issue 3 §4). Known gap, measured:
-    this runs at numerics.cfl = 0.3 but blows up after ~35 µs at 0.5 and 0.9 (speeds of 100 m/s and more),
-    so a limit that binds with solid-like viscosity is missing from the step controller."""
+    a melting track at the default cfl: no NaN, α1 bounded, metal volume and energy closed (issue 3 §4).
+    Before flow steps were redone in sub-steps when their own result broke the advection CFL, this blew up
+    after ~35 µs at cfl 0.5 and 0.9 (the gas beside the moving melt went from 3 to 100+ m/s in one step)."""
     text = (ROOT / "config" / "materials" / "Ti6Al4V.yaml").read_text()
     mat = tmp_path / "Ti6Al4V_mu7.5.yaml"
     mat.write_text(text.replace("viscosity_solidus_Pa_s: 1.41", "viscosity_solidus_Pa_s: 3.1623e7"))
     flow_scene["material"] = str(mat)
-    flow_scene["numerics"].update(t_end_us=60, cfl=0.3)
+    flow_scene["numerics"]["t_end_us"] = 60
     ds = read_checkpoint(run_melt(validate_scene(flow_scene), tmp_path / "m.nc", progress=False))
     a0, a = ds["alpha1_snap"].values[0].astype(float), ds["alpha1"].values
     drift = abs(a.sum() - a0.sum()) / a0.sum()

@@ -24,6 +24,8 @@ from .solver import Energy, FlowProperties, FlowSolver, FlowState, FlowTerms
 
 #: α1 may leave [0, 1] by this much (round-off of the split VOF) before a step counts as failed.
 ALPHA_BOUND_TOL = 1e-8
+#: A flow step whose own result breaks the advection CFL is redone in 2, 4, … up to 2^this sub-steps.
+MAX_HALVINGS = 6
 
 
 def flow_properties(scene: Scene, material: Material) -> FlowProperties:
@@ -51,6 +53,7 @@ class MeltFlow:
         self.band = fl.active_band_cells
         self.box: tuple[slice, slice, slice] | None = None
         self.flow_steps = 0
+        self.substeps = 1               # sub-steps the last flow step needed
         self.active_cells = 0           # Σ over flow steps of the active region's cells (the saving)
 
     def find_box(self, alpha: np.ndarray, T: np.ndarray):
@@ -71,22 +74,41 @@ class MeltFlow:
             for x in self.state.U:
                 x[:] = 0.0
             return 0.0
-        f, Tb, hb = alpha[box].copy(), T[box].copy(), h[box].copy()
-        U = []
+        U0 = []
         for a, x in enumerate(self.state.U):
             ub = x[face_slices(box, a)].copy()
             zero_walls(ub, a)                 # the box's sides are walls
-            U.append(ub)
-        st = FlowState(tuple(U), self.state.p[box].copy())
+            U0.append(ub)
         tb = self.tables
-        self.solver.step(st, f, Tb, dt, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
-        T_new = np.empty_like(Tb)
-        bad = temperature_of(hb, f, Tb, tb.h1, tb.rho_c2, tb.T0, tb.dT, T_new)
+        sweeps0 = self.solver.sweeps
+        for attempt in range(MAX_HALVINGS + 1):
+            # the step size came from uⁿ; when the velocity it produces would break the advection CFL, the
+            # step is redone from its start as 2, 4, … equal sub-steps (the gas next to a moving melt can
+            # speed up tenfold in one step)
+            n_sub = 2 ** attempt
+            f, Tb, hb = alpha[box].copy(), T[box].copy(), h[box].copy()
+            st = FlowState(tuple(u.copy() for u in U0), self.state.p[box].copy())
+            self.solver.sweeps = sweeps0
+            dissipated, ok, bad = 0.0, True, 0
+            T_new = np.empty_like(Tb)
+            for _ in range(n_sub):
+                self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
+                dissipated += self.solver.stats["dissipated_J"]
+                bad = temperature_of(hb, f, Tb, tb.h1, tb.rho_c2, tb.T0, tb.dT, T_new)
+                Tb, T_new = T_new, Tb
+                if bad or not math.isfinite(self.solver.umax) or \
+                        dt / n_sub > self.solver.limits(st).get("advection", math.inf):
+                    ok = False
+                    break
+            if ok:
+                break
+        self.substeps = n_sub
         umax = self.solver.umax
-        if bad or not math.isfinite(umax) or f.min() < -ALPHA_BOUND_TOL or f.max() > 1 + ALPHA_BOUND_TOL:
+        if not ok or f.min() < -ALPHA_BOUND_TOL or f.max() > 1 + ALPHA_BOUND_TOL:
             raise NumericalError(
-                f"flow step failed (dt = {dt:.3e} s): max |u| = {umax:.3e} m/s, α1 in [{f.min():.3e}, {f.max():.3e}], "
-                f"{bad} cells off the property table")
+                f"flow step failed (dt = {dt:.3e} s in {n_sub} sub-steps): max |u| = {umax:.3e} m/s, α1 in "
+                f"[{f.min():.3e}, {f.max():.3e}], {bad} cells off the property table")
+        T_new = Tb
         alpha[box] = f
         h[box] = hb
         T[box] = T_new
@@ -97,4 +119,4 @@ class MeltFlow:
         self.state.p[box] = st.p
         self.flow_steps += 1
         self.active_cells += f.size
-        return self.solver.stats["dissipated_J"]
+        return dissipated
