@@ -2,7 +2,9 @@
 
 Holds the velocities and pressure of the whole grid (zero outside the active region) and, each step,
 copies the active box (active_region.py) out, runs one flow step on it with walls on its six sides,
-and copies α1, the enthalpy, T and the velocities back. The model knows nothing of files.
+and copies α1, the enthalpy, T and the velocities back. A step whose own velocity breaks the advection
+CFL (its size was chosen from uⁿ) is redone from the copies in 2, 4, … sub-steps. The model knows nothing
+of files.
 
 Arrays are (z, y, x) as everywhere in the melt stage: flow axis 0 is z (gravity along −axis 0), so
 U[0] = w (nz+1, ny, nx), U[1] = v (nz, ny+1, nx), U[2] = u (nz, ny, nx+1).
