@@ -110,14 +110,6 @@ class Physics(_Section):
                                  f"radiation, convection)")
         return self
 
-    @property
-    def flow_terms(self) -> list[str]:
-        """The flow terms that are built: none without flow."""
-        if not self.flow:
-            return []
-        return ["advection", "viscosity", "gravity"] + [k for k in ("surface_tension", "marangoni", "recoil", "darcy")
-                                                         if getattr(self, k)]
-
 
 class Flow(_Section):
     """Numerics and constants of the melt-pool flow (used only with physics.flow)."""

@@ -81,7 +81,7 @@ class MeltModel:
     # ------------------------------------------------------------------------------------------
     @property
     def active_terms(self) -> list[str]:
-        return ["laser", *self.losses.names, "conduction", *self.scene.physics.flow_terms]
+        return ["laser", *self.losses.names, "conduction", *(self.flow.term_names if self.flow is not None else [])]
 
     def limits(self) -> dict[str, float]:
         """Each active term's stable time step [s], before the cfl factor (the flow's only while it runs)."""

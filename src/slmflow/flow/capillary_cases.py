@@ -96,6 +96,12 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
             "laplace_number": sigma * rho1 * 2 * R / mu1 ** 2, "velocity_history": history}
 
 
+#: Sub-cells per axis for the initial volume fractions of the oscillating droplet.
+OSCILLATION_SUBCELLS = 8
+#: The oscillating droplet sits this far above the liquidus [K] (fully molten; T plays no other role).
+OSCILLATION_SUPERHEAT_K = 500.0
+
+
 def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float = 0.05, periods: float = 1.5,
                         box_diameters: float = 1.6, material: str = "Ti6Al4V") -> dict:
     """A Ti-6Al-4V droplet (in the light gas, ρ 4420 : 1) released from the l = 2 shape r = R(1 + ε P2(cos θ))
@@ -111,10 +117,10 @@ def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float
     c = tuple((0.5 * N + o) * h for o in CENTRE_OFFSET_CELLS)
 
     def phi(X, Y, Z):
-        r = np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2) + 1e-30
+        r = np.maximum(np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2), 1e-3 * h)  # cos θ at r → 0
         mu = (Z - c[2]) / r
         return R * (1 + amplitude * 0.5 * (3 * mu ** 2 - 1)) - r
-    f = volume_fraction_of(phi, 8, x, x, x, h, h, h)
+    f = volume_fraction_of(phi, OSCILLATION_SUBCELLS, x, x, x, h, h, h)
     props = FlowProperties(rho1=rho1, rho2=mat.gas.density_kg_per_m3, mu2=mat.gas.viscosity_Pa_s,
                            mu1_of_T=lambda T: np.full_like(T, mat.viscosity_liquidus_Pa_s),
                            melt_fraction_of_T=lambda T: np.ones_like(T), sigma=sigma, dsigma_dT=0.0,
@@ -122,7 +128,7 @@ def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float
     solver = FlowSolver(props, FlowTerms(advection=True, surface_tension=True, marangoni=False, recoil=False,
                                          darcy=False, gravity=False), h)
     st = FlowState.zeros(f.shape)
-    T = np.full(f.shape, 2500.0)
+    T = np.full(f.shape, mat.liquidus_K + OSCILLATION_SUPERHEAT_K)     # molten, isothermal: no Marangoni
     omega = math.sqrt(8 * sigma / (rho1 * R ** 3))
     period = 2 * math.pi / omega
     X, Y, Z = np.meshgrid(x, x, x, indexing="ij")

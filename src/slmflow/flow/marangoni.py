@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .projection import face_mean, zero_walls
+from .projection import face_mean_axis, zero_walls
 
 
 def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.ndarray, dsigma_dT: float,
@@ -30,7 +30,7 @@ def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.n
     comps = [dsigma_dT * melt_fraction * (gT[a] * mag - ga[a] * ndT) for a in range(3)]
     faces = []
     for a in range(3):
-        fa = face_mean(comps[a])[a]
+        fa = face_mean_axis(comps[a], a)
         zero_walls(fa, a)
         faces.append(fa)
     return tuple(faces)

@@ -58,6 +58,11 @@ class MeltFlow:
         self.substeps = 1               # sub-steps the last flow step needed
         self.active_cells = 0           # Σ over flow steps of the active region's cells (the saving)
 
+    @property
+    def term_names(self) -> list[str]:
+        """The flow terms that are built (viscosity always; the rest as FlowTerms says)."""
+        return ["viscosity", *(k for k, on in self.terms.__dict__.items() if on)]
+
     def find_box(self, alpha: np.ndarray, T: np.ndarray):
         self.box = active_box(alpha, T, self.T_threshold, self.band)
         return self.box
@@ -92,12 +97,12 @@ class MeltFlow:
             st = FlowState(tuple(u.copy() for u in U0), self.state.p[box].copy())
             self.solver.sweeps = sweeps0
             dissipated, ok, bad = 0.0, True, 0
-            T_new = np.empty_like(Tb)
+            T_old = np.empty_like(Tb)
             for _ in range(n_sub):
                 self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
                 dissipated += self.solver.stats["dissipated_J"]
-                bad = temperature_of(hb, f, Tb, tb.h1, tb.rho_c2, tb.T0, tb.dT, T_new)
-                Tb, T_new = T_new, Tb
+                T_old[:] = Tb
+                bad = temperature_of(hb, f, T_old, tb.h1, tb.rho_c2, tb.T0, tb.dT, Tb)   # Tb ← T(h, α1)
                 if bad or not math.isfinite(self.solver.umax) or \
                         dt / n_sub > self.solver.limits(st).get("advection", math.inf):
                     ok = False
@@ -110,10 +115,9 @@ class MeltFlow:
             raise NumericalError(
                 f"flow step failed (dt = {dt:.3e} s in {n_sub} sub-steps): max |u| = {umax:.3e} m/s, α1 in "
                 f"[{f.min():.3e}, {f.max():.3e}], {bad} cells off the property table")
-        T_new = Tb
         alpha[box] = f
         h[box] = hb
-        T[box] = T_new
+        T[box] = Tb
         for a, x in enumerate(self.state.U):
             x[:] = 0.0
             x[face_slices(box, a)] = st.U[a]

@@ -20,6 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .projection import FRAMES
+
 
 @njit(cache=True, inline="always")
 def _minmod(a, b):
@@ -83,7 +85,6 @@ def advect_component(P, Ub, Uc, inv_h, out):
                 out[i, j, k] = acc * inv_h
 
 
-FRAMES = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
 #: Below this many faces the serial copy runs (a parallel launch costs more than a small box's work).
 PARALLEL_MIN_FACES = 32768
 _advect_serial = njit(cache=True)(advect_component.py_func)

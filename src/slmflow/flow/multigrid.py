@@ -60,7 +60,11 @@ def apply_operator(p, gx, gy, gz, out):
                 out[i, j, k] = s
 
 
-@njit(cache=True, parallel=True, fastmath={"contract", "arcp", "nsz"})
+#: Fast-math flags of the smoother (no reassociation: the sweep order is part of the preconditioner).
+_RBGS_FAST = {"contract", "arcp", "nsz"}
+
+
+@njit(cache=True, parallel=True, fastmath=_RBGS_FAST)
 def _rbgs(p, b, gx, gy, gz, color):
     """One colour of a red–black Gauss–Seidel sweep on A p = b (a cell with no face conductance is left):
     the interior of a row without bounds tests, its ends and the outer rows with them."""
@@ -169,7 +173,7 @@ def _prolong_add(ec, e):
 #: threshold at 4096 cells, 0.09 s at 32768; bench (h)).
 PARALLEL_MIN_CELLS = 32768
 _apply_serial = njit(cache=True)(apply_operator.py_func)
-_rbgs_serial = njit(cache=True, fastmath={"contract", "arcp", "nsz"})(_rbgs.py_func)
+_rbgs_serial = njit(cache=True, fastmath=_RBGS_FAST)(_rbgs.py_func)
 _prolong_serial = njit(cache=True)(_prolong_add.py_func)
 
 

@@ -21,12 +21,20 @@ from numba import njit
 def face_mean(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A cell field on the x, y, z faces: the mean of the two cells beside each face (a wall face takes
     its one cell's value)."""
-    out = []
-    for ax in range(3):
-        lo = np.concatenate([np.take(q, [0], axis=ax), q], axis=ax)
-        hi = np.concatenate([q, np.take(q, [-1], axis=ax)], axis=ax)
-        out.append(0.5 * (lo + hi))
-    return tuple(out)
+    return tuple(face_mean_axis(q, ax) for ax in range(3))
+
+
+#: Axis permutations (a, b, c) that bring face component a to axis 0 — the frame the per-component
+#: kernels (viscosity.py, momentum_advection.py) are written in.
+FRAMES = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
+
+
+def face_mean_axis(q: np.ndarray, axis: int) -> np.ndarray:
+    """A cell field on the faces normal to `axis`: the mean of the two cells beside each face (a wall face
+    takes its one cell's value)."""
+    lo = np.concatenate([np.take(q, [0], axis=axis), q], axis=axis)
+    hi = np.concatenate([q, np.take(q, [-1], axis=axis)], axis=axis)
+    return 0.5 * (lo + hi)
 
 
 def zero_walls(x: np.ndarray, axis: int) -> None:

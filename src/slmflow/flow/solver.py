@@ -44,8 +44,12 @@ from .surface_tension import capillary_dt, csf_face_forces
 from .viscosity import VISCOUS_TOL, ViscousSolve
 from .vof import MAX_SWEEP_COURANT, VOFAdvection
 
-#: Relative residual of the pressure solve.
+#: Relative residual of the pressure solve (the melt stage passes config flow.pressure_tol).
 PRESSURE_TOL = 1e-8
+#: A Courant number this close above a whole multiple of the VOF bound does not add a sub-step (round-off).
+SUBSTEP_SLACK = 1e-12
+#: Standard gravity [m/s²], the default of FlowProperties (the melt stage passes config flow.gravity_m_per_s2).
+STANDARD_GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
@@ -62,7 +66,7 @@ class FlowProperties:
     recoil_of_T: Callable[[np.ndarray], np.ndarray]
     K_c: float
     C_k: float
-    gravity: float = 9.81
+    gravity: float = STANDARD_GRAVITY
 
 
 @dataclass(frozen=True)
@@ -137,7 +141,6 @@ class FlowSolver:
         adv = self._vof.get(shape)
         if adv is None:
             adv = self._vof[shape] = VOFAdvection(shape, (self.h,) * 3)
-        adv.steps = self.sweeps
         return adv
 
     def surface_forces(self, f: np.ndarray, T: np.ndarray, fm: np.ndarray | None, rho_f) -> list[np.ndarray]:
@@ -215,7 +218,7 @@ class FlowSolver:
                 T_cur[:] = T_nxt
         adv = self._vof_for(f.shape)
         courant = adv.max_sweep_courant(*U, dt)
-        n_sub = max(1, math.ceil(courant / MAX_SWEEP_COURANT - 1e-12))
+        n_sub = max(1, math.ceil(courant / MAX_SWEEP_COURANT - SUBSTEP_SLACK))
         for _ in range(n_sub):
             adv.steps = self.sweeps
             adv.step(f, *U, dt / n_sub, after_sweep=hook)

@@ -23,14 +23,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .projection import FRAMES
+
 #: Relative residual at which the viscous solve stops.
 VISCOUS_TOL = 1e-10
 #: CG iteration cap for the viscous solve: ~30 iterations at μs = 1.41 Pa s, 600–850 at 10^7.5 Pa s (Jacobi
 #: preconditioning; measured on a 24×20×28 pool box, test_flow_solver).
 VISCOUS_MAX_ITER = 2000
 
-#: The axis permutations that bring component a to axis 0: (a, b, c).
-FRAMES = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
 
 
 def edge_viscosities(mu: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
