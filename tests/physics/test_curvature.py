@@ -1,5 +1,6 @@
 """Height-function curvature (flow/curvature.py) on circles and spheres against κ = (dim − 1)/R. The
-Laplace-pressure check of the static droplet needs κ within 2 % on D = 10 cells (40 µm at 4 µm)."""
+Laplace-pressure check of the static droplet needs κ within 2 % on D = 10 cells (40 µm at 4 µm), and
+its spurious currents a κ that is uniform along the interface."""
 
 import numpy as np
 import pytest
@@ -40,3 +41,13 @@ def test_curvature_error_falls_with_resolution():
     coarse, fine = kappa_errors(10, 2)[1], kappa_errors(25.6, 2)[1]
     print(f"2-D rms κ error: {coarse:.2e} (D = 10) → {fine:.2e} (D = 25.6)")
     assert fine < 0.5 * coarse
+
+
+def test_curvature_is_uniform_on_a_small_sphere():
+    """What drives spurious currents is κ's spread over the interface, not its mean (a uniform error only
+    shifts the pressure). On D = 10 cells columns truncated before a pure end gave a spread of 2.0 %
+    (−12 % near the diagonals); with pure ends and neighbour fill it is 0.19 %."""
+    mean, rms, _ = kappa_errors(10, 3)
+    spread = (rms ** 2 - mean ** 2) ** 0.5
+    print(f"3-D, D = 10 cells: κ spread about its mean {spread:.2e}")
+    assert spread <= 5e-3

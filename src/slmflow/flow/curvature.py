@@ -2,17 +2,22 @@
 of Eq. 8 (σ κ ∇α1, balanced-force CSF). Height functions are what keeps spurious currents near round-off
 (VALIDATION.md: plain CSF with a smoothed α gives ~3 m/s for Ti-6Al-4V).
 
-In a cut cell the heights are column sums of α1 over COLUMN_HALF cells either side, along the axis d
-closest to the normal (from plic.mycs_normal), in the 3×3 block of columns around it; with h_x, h_y,
-h_xx, h_yy, h_xy their central differences (cell units),
+In a cut cell the heights are column sums of α1 along the axis d closest to the normal (from
+plic.mycs_normal), in the 3×3 block of columns around it: each column spans COLUMN_HALF cells either side
+of the centre and is extended, end by end, up to COLUMN_MAX cells while its end cell is still cut, so that
+it holds the whole crossing; a column counts only if it then ends in pure metal on one side and pure gas
+on the other, oriented like the centre column (Popinet 2009, J. Comput. Phys. 228:5838, who likewise asks
+for full and empty ends). Heights are measured from one origin for all nine columns. With h_x, h_y, h_xx,
+h_yy, h_xy their central differences (cell units),
 
     κ = −[h_xx (1 + h_y²) + h_yy (1 + h_x²) − 2 h_xy h_x h_y] / [Δ (1 + h_x² + h_y²)^{3/2}],
 
-the same expression whichever side of the interface the metal is on (Popinet 2009, J. Comput. Phys.
-228:5838, without his adaptive stencils). A column is usable only if it crosses the interface once
-(metal at one end, gas at the other); where the axis closest to the normal has an unusable column, the
-next closest is tried, and where none works κ is the mean of the
-neighbouring cut cells' valid values (none: 0, and the count is returned so a caller can see it).
+the same expression whichever side of the interface the metal is on. Where the axis closest to the normal
+has an unusable column the next closest is tried; where none works κ is the mean of the neighbouring cut
+cells' values, over FILL_PASSES passes (then 0, and the count is returned so a caller can see it). On a
+sphere of 10 cells the fill covers about half of the cut cells, those with normals near the diagonals,
+whose columns cannot reach a full cell; a truncated column there (the earlier rule, ends merely on either
+side of ½) read κ 12 % low, and that error grew the static droplet's spurious currents to 2 m/s.
 In a one-cell-thick slab the transverse direction contributes nothing, giving the 2-D curvature.
 """
 
@@ -26,24 +31,41 @@ from numba import njit
 from .plic import _cd, mycs_normal
 from .vof import PURE
 
-#: Cells counted either side of the centre in a height column (columns of 7).
+#: Cells counted either side of the centre in a height column (columns of 7) ...
 COLUMN_HALF = 3
+#: ... extended, end by end, up to this many cells while the end cell is still cut (a steep column's
+#: interface can span more than 7 cells; a truncated column gave κ errors of −12 % on D = 10 cells).
+COLUMN_MAX = 5
+#: A column end is pure metal (gas) when its fraction is within this of 1 (0): the height it gives is
+#: then exact to this many cells.
+END_PURE = 1e-6
+#: Neighbour-mean passes that fill the cut cells without valid heights.
+FILL_PASSES = 2
 
 
 @njit(cache=True)
 def _height_curvature(f, i, j, k, d, inv_h, H):
-    """κ from the 3×3 columns along d around (i, j, k); NaN if a column does not cross the interface.
-    H is a 3×3 scratch array for the heights."""
+    """κ from the 3×3 columns along d around (i, j, k); NaN if a column does not cross the interface
+    completely. H is a 3×3 scratch array for the heights."""
+    up = _cd(f, i, j, k, d, 1, 0, 0) < _cd(f, i, j, k, d, -1, 0, 0)      # metal below, gas above
     for a in range(-1, 2):
         for b in range(-1, 2):
-            s = 0.0
-            for t in range(-COLUMN_HALF, COLUMN_HALF + 1):
-                s += _cd(f, i, j, k, d, t, a, b)
-            lo = _cd(f, i, j, k, d, -COLUMN_HALF, a, b)
-            hi = _cd(f, i, j, k, d, COLUMN_HALF, a, b)
-            if not ((lo > 0.5 and hi < 0.5) or (lo < 0.5 and hi > 0.5)):
+            lo = -COLUMN_HALF                  # extend each end until it is pure, up to COLUMN_MAX
+            while lo > -COLUMN_MAX and END_PURE < _cd(f, i, j, k, d, lo, a, b) < 1.0 - END_PURE:
+                lo -= 1
+            hi = COLUMN_HALF
+            while hi < COLUMN_MAX and END_PURE < _cd(f, i, j, k, d, hi, a, b) < 1.0 - END_PURE:
+                hi += 1
+            f_lo, f_hi = _cd(f, i, j, k, d, lo, a, b), _cd(f, i, j, k, d, hi, a, b)
+            if up and not (f_lo >= 1.0 - END_PURE and f_hi <= END_PURE):
                 return math.nan
-            H[a + 1, b + 1] = s
+            if not up and not (f_lo <= END_PURE and f_hi >= 1.0 - END_PURE):
+                return math.nan
+            s = 0.0
+            for t in range(lo, hi + 1):
+                s += _cd(f, i, j, k, d, t, a, b)
+            # the metal beyond the column's metal end, counted from ±COLUMN_MAX: one origin for all nine
+            H[a + 1, b + 1] = s + (lo + COLUMN_MAX if up else COLUMN_MAX - hi)
     hx = 0.5 * (H[2, 1] - H[0, 1])
     hy = 0.5 * (H[1, 2] - H[1, 0])
     hxx = H[2, 1] - 2.0 * H[1, 1] + H[0, 1]
@@ -83,26 +105,32 @@ def curvature(f, h, kappa):
                     if not math.isnan(kd):
                         kappa[i, j, k] = kd
                         break
+    # cut cells without heights of their own: the mean of their valid 3×3×3 neighbours, and where there
+    # are none, after FILL_PASSES, of the neighbours filled in the pass before
+    for _ in range(FILL_PASSES):
+        fill = kappa.copy()
+        for i in range(nx):
+            for j in range(ny):
+                for k in range(nz):
+                    if not cut[i, j, k] or not math.isnan(kappa[i, j, k]):
+                        continue
+                    s = 0.0
+                    n = 0
+                    for a in range(max(i - 1, 0), min(i + 2, nx)):
+                        for b in range(max(j - 1, 0), min(j + 2, ny)):
+                            for c in range(max(k - 1, 0), min(k + 2, nz)):
+                                v = kappa[a, b, c]
+                                if cut[a, b, c] and not math.isnan(v):
+                                    s += v
+                                    n += 1
+                    if n:
+                        fill[i, j, k] = s / n
+        kappa[:] = fill
     missing = 0
-    fill = kappa.copy()
     for i in range(nx):
         for j in range(ny):
             for k in range(nz):
-                if not cut[i, j, k] or not math.isnan(kappa[i, j, k]):
-                    continue
-                s = 0.0
-                n = 0
-                for a in range(max(i - 1, 0), min(i + 2, nx)):
-                    for b in range(max(j - 1, 0), min(j + 2, ny)):
-                        for c in range(max(k - 1, 0), min(k + 2, nz)):
-                            v = kappa[a, b, c]
-                            if cut[a, b, c] and not math.isnan(v):
-                                s += v
-                                n += 1
-                if n:
-                    fill[i, j, k] = s / n
-                else:
-                    fill[i, j, k] = 0.0
+                if cut[i, j, k] and math.isnan(kappa[i, j, k]):
+                    kappa[i, j, k] = 0.0
                     missing += 1
-    kappa[:] = fill
     return missing

@@ -109,8 +109,11 @@ class FlowSolver:
     """One flow step on a box of uniform cells of size h (see the module docstring for the order)."""
 
     def __init__(self, props: FlowProperties, terms: FlowTerms, h: float, *, pressure_tol: float = PRESSURE_TOL,
-                 viscous_tol: float = VISCOUS_TOL):
+                 viscous_tol: float = VISCOUS_TOL, curvature_of: Callable = curvature):
+        """curvature_of(f, h, kappa) fills κ in the cut cells (NaN elsewhere): the height functions of
+        curvature.py; a verification case may pass the exact κ to isolate the force balance."""
         self.props, self.terms, self.h = props, terms, h
+        self.curvature_of = curvature_of
         self.pressure_tol, self.viscous_tol = pressure_tol, viscous_tol
         self._vof: dict[tuple, VOFAdvection] = {}
         self.sweeps = 0
@@ -149,7 +152,7 @@ class FlowSolver:
         F = [np.zeros_like(r) for r in rho_f]
         if tm.surface_tension:
             kappa = np.empty_like(f)
-            curvature(f, h, kappa)
+            self.curvature_of(f, h, kappa)
             Fs = [np.zeros_like(r) for r in rho_f]
             csf_face_forces(f, kappa, pr.sigma, h, *Fs)
             for a in range(3):
@@ -163,6 +166,29 @@ class FlowSolver:
         for a in range(3):
             F[a] *= 2.0 * rho_f[a] / (pr.rho1 + pr.rho2)       # Eq. 8: 2ρ/(ρ1 + ρ2)
         return F
+
+    def balance_pressure(self, state: FlowState, f: np.ndarray, T: np.ndarray) -> None:
+        """Set state.p to the pressure that holds the fluid at rest against the surface forces and gravity
+        at f, T: ∇·(β∇p) = ∇·(βF) with β = 1/ρ_f, the same faces and β as the projection. An incremental-
+        pressure run started from p = 0 sees the whole surface force in its first predictor, and the
+        implicit viscous solve spreads it off the faces where ∇p cancels it: a droplet at rest with an exact
+        κ then starts at 3e-2 m/s instead of round-off. Call it once where a run starts at rest."""
+        pr = self.props
+        rho_f = face_mean(f * pr.rho1 + (1.0 - f) * pr.rho2)
+        fm = pr.melt_fraction_of_T(T) if self.terms.marangoni else None
+        F = self.surface_forces(f, T, fm, rho_f)
+        G = []
+        for a in range(3):
+            g = F[a] / rho_f[a]
+            if self.terms.gravity and a == 0:
+                g -= pr.gravity
+            zero_walls(g, a)
+            G.append(g)
+        div = np.empty_like(f)
+        divergence(*G, self.h, div)
+        p = np.zeros_like(f)
+        PressureSolver(tuple(1.0 / r for r in rho_f), self.h).solve(div, p, tol=self.pressure_tol)
+        state.p[:] = p - p.mean()
 
     def step(self, state: FlowState, f: np.ndarray, T: np.ndarray, dt: float, energy: Energy | None = None) -> None:
         """Advance state, f (α1) and energy.hv by dt in place (module docstring, steps 1–7)."""
