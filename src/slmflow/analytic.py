@@ -57,3 +57,15 @@ def neumann_lambda(stefan: float) -> float:
 def neumann_front(t, *, alpha, stefan):
     """Melt-front position s(t) = 2λ√(αt) [m]."""
     return 2 * neumann_lambda(stefan) * np.sqrt(alpha * np.asarray(t))
+
+
+def marangoni_lubrication(z, *, depth, stress, viscosity):
+    """Velocity u(z) of the thermocapillary return flow in a thin liquid layer (lubrication limit, far from
+    the ends of a closed box): no slip at the bottom z = 0, the shear stress τ = dσ/dx at the free surface
+    z = d, and no net flux through a section,
+
+        u(z) = (τ / μ) (3 z² / (4 d) − z / 2),
+
+    so the surface moves at τd/(4μ) toward higher σ and the flow reverses at z = 2d/3."""
+    z = np.asarray(z, float)
+    return stress / viscosity * (0.75 * z * z / depth - 0.5 * z)

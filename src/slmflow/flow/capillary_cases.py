@@ -1,5 +1,6 @@
-"""Capillary verification cases (VALIDATION.md, issue 3 §3), run by the melt-pool FlowSolver with surface
-tension as its only force: the static Ti-6Al-4V droplet and the l = 2 oscillating droplet.
+"""Capillary verification cases (VALIDATION.md, issue 3 §3), run by the melt-pool FlowSolver: the static
+Ti-6Al-4V droplet and the l = 2 oscillating droplet (surface tension the only force), and the thin-layer
+Marangoni return flow (surface tension and Marangoni stress).
 """
 
 from __future__ import annotations
@@ -142,3 +143,59 @@ def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float
     return {"period_s": t_peak, "period_exact_s": period, "period_rel_error": t_peak / period - 1,
             "volume_rel_error": float(abs(f.sum() - vol0) / vol0), "steps": ts.size - 1,
             "wall_s": time.perf_counter() - t0, "cells": f.size, "max_velocity_m_per_s": solver.umax}
+
+
+#: The thin Marangoni layer: cells across the liquid depth, box length and gas height in depths, and the
+#: fraction of its steady state's settling time (the slower of viscous diffusion across the layer and the
+#: capillary levelling of the surface over the box) that it runs.
+LAYER_CELLS = 10
+LAYER_LENGTH_DEPTHS = 6
+LAYER_GAS_DEPTHS = 1
+LAYER_SETTLING_TIMES = 6
+
+
+def marangoni_layer(depth_um: float = 20.0, grad_T_K_per_m: float = 2e4, viscosity_Pa_s: float = 0.05,
+                    material: str = "Ti6Al4V") -> dict:
+    """A liquid layer of depth d on a no-slip floor under gas, in a closed box (a one-cell-thick slab: 2-D),
+    driven by a uniform temperature gradient along x through dσ/dT; the surface lies on a cell face. In
+    steady state the middle of the box is the lubrication solution (analytic.marangoni_lubrication): the
+    surface flows toward the cold end and the liquid returns below, driven by the pressure gradient
+    3τ/(2d) that a slight tilt of the surface sets up. A viscous liquid (μ = 0.05 Pa s by default; Re ~ 1e-3)
+    keeps the settling time within reach. Returns the profile at mid-box against the solution."""
+    from ..analytic import marangoni_lubrication
+    mat = load_material(material).spec
+    d, h = depth_um * 1e-6, depth_um * 1e-6 / LAYER_CELLS
+    nz, nx = LAYER_CELLS * (1 + LAYER_GAS_DEPTHS), LAYER_CELLS * LAYER_LENGTH_DEPTHS
+    rho1, sigma, dsdT = mat.density_kg_per_m3[0].poly[0], mat.surface_tension_N_per_m, mat.dsigma_dT_N_per_m_K
+    props = FlowProperties(rho1=rho1, rho2=mat.gas.density_kg_per_m3, mu2=mat.gas.viscosity_Pa_s,
+                           mu1_of_T=lambda T: np.full_like(T, viscosity_Pa_s),
+                           melt_fraction_of_T=lambda T: np.ones_like(T), sigma=sigma, dsigma_dT=dsdT,
+                           recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
+    terms = FlowTerms(advection=True, surface_tension=True, marangoni=True, recoil=False, darcy=False, gravity=False)
+    solver = FlowSolver(props, terms, h, pressure_tol=PRESSURE_TOL)
+    f = np.zeros((nz, 1, nx))                               # (z, y, x) as in the melt stage
+    f[:LAYER_CELLS] = 1.0
+    x = (np.arange(nx) + 0.5) * h
+    T = np.broadcast_to(mat.liquidus_K + SUPERHEAT_K + grad_T_K_per_m * (x - x.mean()), f.shape).copy()
+    tau = dsdT * grad_T_K_per_m
+    L = nx * h
+    t_visc = rho1 * d * d / viscosity_Pa_s
+    t_level = 3 * viscosity_Pa_s * (L / math.pi) ** 4 / (sigma * d ** 3)   # slowest capillary levelling mode
+    t_end = LAYER_SETTLING_TIMES * max(t_visc, t_level)
+    st = FlowState.zeros(f.shape)
+    solver.balance_pressure(st, f, T)
+    vol0, t, steps = f.sum(), 0.0, 0
+    t0 = time.perf_counter()
+    while t < t_end:
+        dt = STEP_SAFETY * solver.stable_dt(st)
+        solver.step(st, f, T, dt)
+        t += dt
+        steps += 1
+    u = st.U[2][:LAYER_CELLS, 0, nx // 2]                   # x-velocity on the mid-box faces, metal rows
+    z = (np.arange(LAYER_CELLS) + 0.5) * h
+    exact = marangoni_lubrication(z, depth=d, stress=tau, viscosity=viscosity_Pa_s)
+    scale = abs(tau) * d / (4 * viscosity_Pa_s)
+    return {"z_m": z, "u_m_per_s": u, "u_exact_m_per_s": exact, "surface_speed_exact_m_per_s": scale,
+            "profile_error": float(np.abs(u - exact).max() / scale), "t_end_s": t_end, "steps": steps,
+            "volume_rel_error": float(abs(f.sum() - vol0) / vol0), "wall_s": time.perf_counter() - t0,
+            "surface_tilt_cells": float(np.ptp(f.sum(axis=0)[0]))}

@@ -122,6 +122,7 @@ def stress_diagonal(mu, Eab, Eac, diag, inv_h2, out):
 #: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
 PARALLEL_MIN_FACES = 32768
 _stress_apply_serial = njit(cache=True)(stress_apply.py_func)
+_stress_diagonal_serial = njit(cache=True)(stress_diagonal.py_func)
 
 
 def _views(U, a):
@@ -142,7 +143,8 @@ class ViscousSolve:
         for a in range(3):
             _, b, c = FRAMES[a]
             out = np.empty_like(diag[a])
-            stress_diagonal(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
+            kern = stress_diagonal if out.size >= PARALLEL_MIN_FACES else _stress_diagonal_serial
+            kern(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
                             _edge(self.E, a, c).transpose(FRAMES[a]), diag[a].transpose(FRAMES[a]),
                             1.0 / h ** 2, out.transpose(FRAMES[a]))
             self.inv_diag.append(1.0 / out)
