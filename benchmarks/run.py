@@ -15,6 +15,10 @@
 (f) The pressure solve (flow/multigrid.py) on 180×100×55 at density ratio 4420:1, in plain 7-point
     stencil sweeps measured in the same run (target ≤ 50), cold and warm-started.
 (g) The static droplet (flow/capillary_cases.py) for its full 20 µs: Laplace pressure, spurious velocity.
+(h) One flow step on the paper's grid (active region): seconds, pressure solve in plain-stencil sweeps,
+    multiple of the bandwidth floor. (i) The active region's saving on a single track.
+(j) Melt-pool flow on a grid ladder (8, 5, 4 µm): wall time against the pool's change from the 4 µm grid
+    → benchmarks/out/speed_vs_error_flow.csv and .png.
 """
 
 from __future__ import annotations
@@ -234,6 +238,73 @@ def speed_vs_error() -> None:
     ax.grid(alpha=0.3, which="both")
     fig.savefig(OUT / "speed_vs_error_thermal.png", dpi=120, bbox_inches="tight")
     print(f"  wrote {OUT / 'speed_vs_error_thermal.csv'} and .png")
+
+
+#: The flow grid ladder: a 100 W Gaussian track (radius 40 µm, 1 m/s, absorptivity 0.5: the surface passes
+#: boiling, so recoil acts) on a 240×200×120 µm plate, with melt-pool flow, at these cells [µm]; the last
+#: is the reference. Pool sizes are averaged over the samples after FLOW_LADDER_SETTLED_US.
+FLOW_LADDER_CELLS_UM = (8.0, 5.0, 4.0)
+FLOW_LADDER_T_END_US = 120.0
+FLOW_LADDER_SETTLED_US = 80.0
+
+
+def flow_grid_ladder() -> None:
+    """Issue 3 §6: the flow solver on a grid ladder, wall time against the melt pool's change from the
+    finest grid → benchmarks/out/speed_vs_error_flow.csv and .png."""
+    import tempfile
+    import pandas as pd
+    from slmflow.config import validate_scene
+    from slmflow.io.checkpoint import read_checkpoint
+    from slmflow.stages.melt import run_melt
+    base = {"material": "Ti6Al4V", "domain": {"size_um": [240, 200, 120], "substrate_um": 80},
+            "laser": {"power_W": 100, "radius_um": 40, "distribution": "gaussian", "speed_m_per_s": 1.0,
+                      "absorptivity": 0.5},
+            "scan": {"start_um": [60, 100], "length_um": 160}, "physics": {"flow": True},
+            "numerics": {"t_end_us": FLOW_LADDER_T_END_US, "checkpoint_every_us": 20}}
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for dx in FLOW_LADDER_CELLS_UM:
+            sc = dict(base, domain=dict(base["domain"], cell_um=dx))
+            ds = read_checkpoint(run_melt(validate_scene(sc), Path(tmp) / f"m{dx:g}.nc", progress=False))
+            late = ds["diag_time"].values >= FLOW_LADDER_SETTLED_US * 1e-6
+            a = ds.attrs
+            row = {"cell_um": dx, "cells": int(a["cells"]), "steps": int(a["steps"]), "flow_steps": int(a["flow_steps"]),
+                   "wall_s": float(a["wall_time_s"]), "peak_T_K": float(ds["peak_T"].values[late].mean()),
+                   "max_speed_m_per_s": float(ds["max_speed"].values[late].max()),
+                   "energy_balance_error": float(np.abs(ds["balance_error"].values).max())}
+            for name in ("width", "depth", "length"):
+                row[f"{name}_um"] = float(ds[f"pool_{name}"].values[late].mean() * 1e6)
+            rows.append(row)
+            print(f"  {dx:g} µm: {row['cells']} cells, {row['steps']} steps ({row['flow_steps']} with flow), "
+                  f"{row['wall_s']:.0f} s; pool W×D×L {row['width_um']:.1f}×{row['depth_um']:.1f}×{row['length_um']:.1f} µm, "
+                  f"peak T {row['peak_T_K']:.0f} K, max |u| {row['max_speed_m_per_s']:.1f} m/s, "
+                  f"energy closure {row['energy_balance_error']:.1e}", flush=True)
+    df = pd.DataFrame(rows)
+    ref = df.iloc[-1]
+    for name in ("width", "depth", "length", "peak_T"):
+        col = f"{name}_um" if name != "peak_T" else "peak_T_K"
+        df[f"{name}_rel_change"] = df[col] / ref[col] - 1
+    OUT.mkdir(parents=True, exist_ok=True)
+    df.to_csv(OUT / "speed_vs_error_flow.csv", index=False, float_format="%.6g")
+    for _, r in df.iloc[:-1].iterrows():
+        print(f"  {r.cell_um:g} µm vs {ref.cell_um:g} µm: width {r.width_rel_change:+.1%}, depth {r.depth_rel_change:+.1%}, "
+              f"length {r.length_rel_change:+.1%}, peak T {r.peak_T_rel_change:+.1%} at {r.wall_s / ref.wall_s:.2f}× the cost")
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    coarse = df.iloc[:-1]
+    for name in ("width", "depth", "length"):
+        ax.loglog(coarse["wall_s"], coarse[f"{name}_rel_change"].abs().clip(lower=1e-4), "o-", label=name)
+    for _, r in coarse.iterrows():
+        ax.annotate(f"{r.cell_um:g} µm", (r.wall_s, max(abs(r.width_rel_change), 1e-4)), fontsize=7)
+    ax.set_xlabel("wall time [s] (2 cores)")
+    ax.set_ylabel(f"|change| from the {ref.cell_um:g} µm grid")
+    ax.set_title("melt-pool flow: grid ladder", fontsize=9)
+    ax.legend()
+    ax.grid(alpha=0.3, which="both")
+    fig.savefig(OUT / "speed_vs_error_flow.png", dpi=120, bbox_inches="tight")
+    print(f"  wrote {OUT / 'speed_vs_error_flow.csv'} and .png")
 
 
 def thermal_step_speed(bw: float) -> None:
@@ -471,6 +542,8 @@ def main() -> None:
     vof_advection()
     print("(a) speed vs error: Eagar–Tsai grid ladder")
     speed_vs_error()
+    print("(j) speed vs error: melt-pool flow grid ladder")
+    flow_grid_ladder()
 
 
 if __name__ == "__main__":

@@ -1,18 +1,30 @@
-"""Momentum advection of the momentum equation (paper Eq. 8, ∇·(ρ u ⊗ u) on the left), explicit, in the
-advective form ρ (u·∇) u on the MAC faces:
+"""Momentum advection of the momentum equation (paper Eq. 8, ∇·(ρ u ⊗ u) on the left), conservative and
+consistent with the VOF's mass fluxes (Rudman 1998, Int. J. Numer. Meth. Fluids 28:357, on the MAC grid
+itself rather than a refined one; Arrufat et al. 2021, Comput. Fluids 215:104785).
 
-    (u·∇)u_a ≈ Σ_d ū_d (φ_{d,+½} − φ_{d,−½}) / Δx,
+Each split VOF sweep along d (vof.py) moves a metal volume F and a gas volume s − F through every cell
+face (s = u_d Δt/Δx), i.e. the mass M = ρ1 F + ρ2 (s − F), and changes a cell's density by
+ρ_c ← ρ_c − (M_+ − M_−) + ρ*_c Δs, with ρ*_c = ρ1 c + ρ2 (1 − c) its Weymouth–Yue dilation term.
+The momentum control volume of a face a sits across the two cells L, R beside it and holds the mass
+ρ_f = (ρ_L + ρ_R)/2 (projection.face_mean); the same sweep moves through its sides the mean of the two
+cells' mass fluxes (at the cell centres when d = a, at the edges when d ≠ a), carrying u_a at the upwind
+side, and adds the mean of the two dilation terms at the face's velocity of the start of the step (frozen, like c,
+so that they cancel over the three sweeps as the cells' ∇·u = 0 does):
 
-with ū_d the velocity along d interpolated to the a-face (the mean of the four nearest d-faces) and
-φ_{±½} second-order upwind (MUSCL) values of u_a limited by minmod, so the scheme is TVD (bounded, second
-order where the field is smooth, first order at extrema). Past a wall a tangential ghost is −u (no slip)
-and the normal velocity is 0.
+    (ρ_f u_a) ← ρ_f u_a − Σ_sides M_cv φ + ½(D_L + D_R) u_aⁿ,   ρ_f ← ρ_f − Σ_sides M_cv + ½(D_L + D_R),
+    u_a ← (ρ_f u_a) / ρ_f,
 
-Limitation, stated: the advective form is not the conservative, VOF-flux-consistent form issue 3 asks
-for; at a 4420:1 interface a face whose upwind side is gas carries the gas's velocity into the metal
-without weighting by the mass that moves. That consistent form is not built.
+so ρ_f stays exactly the face mean of the cells' new densities, momentum moves with the mass that
+carries it (metal that enters a gas face brings its own momentum; the gas's velocity is not handed to the
+metal), and Σ ρ_f u_a changes only through the walls. φ is the upwind value of u_a, second order by a
+minmod-limited MUSCL slope where the side moves at most MAX_MASS_COURANT of the mass of either control
+volume beside it — everywhere inside one phase, where the mass Courant number is the VOF's volume one,
+≤ ½ — and first-order upwind elsewhere (and next to a wall). The first-order update is a convex
+combination of old values, hence bounded; the slope at a side where heavy metal passes a light face
+overshot (a droplet's gas wake reached 4 × the droplet's speed). The advecting velocity is the step's projected one, frozen over the sweeps, as for α1 and the
+enthalpy (energy_advection.py).
 
-Stable time step (this term's limit): Δt ≤ Δx / Σ_d max|u_d| (CFL 1 of the explicit upwind scheme).
+Stable time step (this term's limit): Δt ≤ Δx / Σ_d max|u_d| (CFL 1).
 """
 
 from __future__ import annotations
@@ -23,6 +35,10 @@ from numba import njit, prange
 from .projection import FRAMES
 
 
+#: The MUSCL slope is used where a side moves at most this fraction of the mass of either control volume
+#: beside it (everywhere in one phase at the VOF's Courant ≤ ½); elsewhere the side is first-order upwind.
+MAX_MASS_COURANT = 0.5
+
 @njit(cache=True, inline="always")
 def _minmod(a, b):
     if a * b <= 0.0:
@@ -30,73 +46,99 @@ def _minmod(a, b):
     return a if abs(a) < abs(b) else b
 
 
-GHOST = 2
-
-
-def _padded(Ua: np.ndarray) -> np.ndarray:
-    """Ua (frame a = axis 0) with two ghost layers on every side: along a the faces mirror about the wall
-    face (which holds 0), along b and c the cells mirror about the wall; each ghost is the negated mirror
-    (no slip). Kernels read the padded array directly: a helper taking arrays costs ~90 ns a call in a
-    serial loop (array reference counting), far more than the arithmetic (measured)."""
-    P = np.pad(Ua, ((GHOST, GHOST), (0, 0), (0, 0)), mode="reflect")
-    P = np.pad(P, ((0, 0), (GHOST, GHOST), (GHOST, GHOST)), mode="symmetric")
-    P[:GHOST] *= -1.0
-    P[-GHOST:] *= -1.0
-    P[:, :GHOST] *= -1.0
-    P[:, -GHOST:] *= -1.0
-    P[:, :, :GHOST] *= -1.0
-    P[:, :, -GHOST:] *= -1.0
-    return P
-
-
-@njit(cache=True, inline="always")
-def _upwind_derivative(m2, m1, c0, p1, p2, vel):
-    if vel >= 0.0:
-        hi = c0 + 0.5 * _minmod(c0 - m1, p1 - c0)
-        lo = m1 + 0.5 * _minmod(m1 - m2, c0 - m1)
-    else:
-        hi = p1 - 0.5 * _minmod(p1 - c0, p2 - p1)
-        lo = c0 - 0.5 * _minmod(c0 - m1, p1 - c0)
-    return hi - lo
+@njit(cache=True, parallel=True)
+def _own_sweep(u, u0, rho, M, D):
+    """A sweep along the component's own axis (frame axis 0): u, rho on the faces (n0+1, n1, n2), u0 the
+    velocity the dilation term carries (frozen over the step), M the cells' mass fluxes on the same faces,
+    D the cells' dilation terms (n0, n1, n2)."""
+    n0 = u.shape[0] - 1
+    n1, n2 = u.shape[1], u.shape[2]
+    for j in prange(n1):
+        Fm = np.empty(n0)
+        Mc = np.empty(n0)
+        for k in range(n2):
+            for c in range(n0):                      # the control volumes' sides: the cell centres
+                m = 0.5 * (M[c, j, k] + M[c + 1, j, k])
+                Mc[c] = m
+                second = abs(m) <= MAX_MASS_COURANT * min(rho[c, j, k], rho[c + 1, j, k])
+                if m > 0.0:
+                    slope = _minmod(u[c, j, k] - u[c - 1, j, k], u[c + 1, j, k] - u[c, j, k]) if c > 0 and second else 0.0
+                    Fm[c] = m * (u[c, j, k] + 0.5 * slope)
+                elif m < 0.0:
+                    slope = _minmod(u[c + 1, j, k] - u[c, j, k], u[c + 2, j, k] - u[c + 1, j, k]) if c + 2 <= n0 and second else 0.0
+                    Fm[c] = m * (u[c + 1, j, k] - 0.5 * slope)
+                else:
+                    Fm[c] = 0.0
+            for i in range(1, n0):
+                dil = 0.5 * (D[i - 1, j, k] + D[i, j, k])
+                r_new = rho[i, j, k] - (Mc[i] - Mc[i - 1]) + dil
+                u[i, j, k] = (rho[i, j, k] * u[i, j, k] - (Fm[i] - Fm[i - 1]) + dil * u0[i, j, k]) / r_new
+                rho[i, j, k] = r_new
 
 
 @njit(cache=True, parallel=True)
-def advect_component(P, Ub, Uc, inv_h, out):
-    """out = (u·∇) u_a on the interior a-faces (0 on the wall faces), in the frame a = axis 0, b = 1, c = 2;
-    P is u_a with its ghost layers (_padded)."""
-    n0 = out.shape[0] - 1
-    n1, n2 = out.shape[1], out.shape[2]
-    g = 2
-    for i in prange(n0 + 1):
-        for j in range(n1):
-            for k in range(n2):
-                if i == 0 or i == n0:
-                    out[i, j, k] = 0.0
-                    continue
-                I, J, K = i + g, j + g, k + g
-                ua = P[I, J, K]
-                ub = 0.25 * (Ub[i - 1, j, k] + Ub[i - 1, j + 1, k] + Ub[i, j, k] + Ub[i, j + 1, k])
-                uc = 0.25 * (Uc[i - 1, j, k] + Uc[i - 1, j, k + 1] + Uc[i, j, k] + Uc[i, j, k + 1])
-                acc = ua * _upwind_derivative(P[I - 2, J, K], P[I - 1, J, K], ua, P[I + 1, J, K], P[I + 2, J, K], ua)
-                if n1 > 1:
-                    acc += ub * _upwind_derivative(P[I, J - 2, K], P[I, J - 1, K], ua, P[I, J + 1, K], P[I, J + 2, K], ub)
-                if n2 > 1:
-                    acc += uc * _upwind_derivative(P[I, J, K - 2], P[I, J, K - 1], ua, P[I, J, K + 1], P[I, J, K + 2], uc)
-                out[i, j, k] = acc * inv_h
+def _cross_sweep(u, u0, rho, M, D):
+    """A sweep along frame axis 1 for the component of frame axis 0: u, u0, rho (n0+1, n1, n2) as in
+    _own_sweep, M the cells' mass fluxes (n0, n1+1, n2), D the cells' dilation terms (n0, n1, n2)."""
+    n0 = u.shape[0] - 1
+    n1, n2 = u.shape[1], u.shape[2]
+    for i in prange(1, n0):
+        Fm = np.empty(n1 + 1)
+        Mc = np.empty(n1 + 1)
+        for k in range(n2):
+            for j in range(n1 + 1):                  # the control volumes' sides: the edges
+                m = 0.5 * (M[i - 1, j, k] + M[i, j, k])
+                Mc[j] = m
+                second = 0 < j < n1 and abs(m) <= MAX_MASS_COURANT * min(rho[i, j - 1, k], rho[i, j, k])
+                if m > 0.0:
+                    slope = _minmod(u[i, j - 1, k] - u[i, j - 2, k], u[i, j, k] - u[i, j - 1, k]) if j >= 2 and second else 0.0
+                    Fm[j] = m * (u[i, j - 1, k] + 0.5 * slope)
+                elif m < 0.0:
+                    slope = _minmod(u[i, j, k] - u[i, j - 1, k], u[i, j + 1, k] - u[i, j, k]) if j + 1 < n1 and second else 0.0
+                    Fm[j] = m * (u[i, j, k] - 0.5 * slope)
+                else:
+                    Fm[j] = 0.0
+            for j in range(n1):
+                dil = 0.5 * (D[i - 1, j, k] + D[i, j, k])
+                r_new = rho[i, j, k] - (Mc[j + 1] - Mc[j]) + dil
+                u[i, j, k] = (rho[i, j, k] * u[i, j, k] - (Fm[j + 1] - Fm[j]) + dil * u0[i, j, k]) / r_new
+                rho[i, j, k] = r_new
 
 
-#: Below this many faces the serial copy runs (a parallel launch costs more than a small box's work).
+#: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
 PARALLEL_MIN_FACES = 32768
-_advect_serial = njit(cache=True)(advect_component.py_func)
+
+_own_sweep_serial = njit(cache=True)(_own_sweep.py_func)
+_cross_sweep_serial = njit(cache=True)(_cross_sweep.py_func)
 
 
-def advection(U: tuple[np.ndarray, ...], h: float, out: tuple[np.ndarray, ...]) -> None:
-    """out[a] = (u·∇)u_a for the three face components [m/s²]."""
+def _frame(a: int, d: int) -> tuple[int, int, int]:
+    """Axis order bringing component a to axis 0 and, for a cross sweep, the sweep axis d to axis 1."""
+    if d == a:
+        return FRAMES[a]
+    return (a, d, 3 - a - d)
+
+
+def momentum_sweep(U: tuple[np.ndarray, ...], U0: tuple[np.ndarray, ...], rho_f: list[np.ndarray], axis: int,
+                   metal_flux: np.ndarray, c: np.ndarray, r: float, rho1: float, rho2: float) -> None:
+    """One split sweep along `axis` of the three momentum components (U and the control-volume masses
+    rho_f updated in place), with the advecting velocity U0 (frozen over the step's sweeps; it is also the
+    velocity the dilation term carries, so that those terms cancel over the sweeps as ∇·U0 = 0 does), the
+    VOF sweep's metal fluxes (fractions of a cell volume), its dilation indicator c and r = Δt/Δx."""
+    Ud = U0[axis]
+    M = rho2 * Ud * r + (rho1 - rho2) * metal_flux
+    D = (rho2 + (rho1 - rho2) * c) * np.diff(Ud, axis=axis) * r
     for a in range(3):
-        perm = FRAMES[a]
-        Ua, Ub, Uc = (U[p].transpose(perm) for p in perm)
-        kern = advect_component if Ua.size >= PARALLEL_MIN_FACES else _advect_serial
-        kern(_padded(Ua), Ub, Uc, 1.0 / h, out[a].transpose(perm))
+        if U[a].shape[a] <= 2:                       # one cell along a: only wall faces, nothing moves
+            continue
+        perm = _frame(a, axis)
+        args = (U[a].transpose(perm), U0[a].transpose(perm), rho_f[a].transpose(perm), M.transpose(perm),
+                D.transpose(perm))
+        big = U[a].size >= PARALLEL_MIN_FACES
+        if axis == a:
+            (_own_sweep if big else _own_sweep_serial)(*args)
+        else:
+            (_cross_sweep if big else _cross_sweep_serial)(*args)
 
 
 def advection_dt(U: tuple[np.ndarray, ...], h: float) -> float:

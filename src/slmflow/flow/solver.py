@@ -8,14 +8,16 @@ or a verification case's box).
    densities ρ_f (projection.face_mean); the Darcy coefficient D (darcy.py) when physics.darcy
 2. surface forces on the faces, each only when its term is on, times 2ρ_f/(ρ1 + ρ2) (Eq. 8):
    surface tension (balanced-force CSF, height-function κ), recoil pressure, Marangoni stress
-3. predictor right-hand side r = ρ_f uⁿ/Δt − ρ_f (uⁿ·∇)uⁿ [physics.advection] + ρ_f g + F − ∇pⁿ
+3. predictor right-hand side r = ρ_f uⁿ/Δt + ρ_f g + F − ∇pⁿ (uⁿ already advected: step 6 of the step before)
 4. implicit viscous stress and Darcy damping: (ρ_f/Δt + D_f) u* − ∇·(μ(∇u* + ∇u*ᵀ)) = r (viscosity.py)
 5. projection: ∇·(β∇φ) = ∇·u*/Δt with β = 1/(ρ_f + Δt D_f) (multigrid.py); uⁿ⁺¹ = u* − Δt β∇φ,
    pⁿ⁺¹ = pⁿ + φ. Forces and ∇p share the faces and β, so a pressure jump that balances a surface force
    (a droplet at rest) cancels it exactly
-6. VOF advection of α1 (vof.py) and, with the same fluxes sweep by sweep, of the enthalpy
-   (energy_advection.py); where the new velocity would take a sweep past Courant ½ (the step size was
-   chosen from uⁿ), the advection is sub-cycled in equal parts so α1 stays bounded
+6. VOF advection of α1 (vof.py) with uⁿ⁺¹ and, with the same fluxes sweep by sweep, of the enthalpy
+   (energy_advection.py) and of the momentum (momentum_advection.py: conservative, the mass each face
+   moves is the VOF's, so metal keeps its momentum beside a fast light gas) [physics.advection]; where the
+   new velocity would take a sweep past Courant ½ (the step size was chosen from uⁿ), the advection is
+   sub-cycled in equal parts so α1 stays bounded. The velocity a step leaves is the advected one
 7. viscous dissipation Φ Δt into the enthalpy
 
 Stable time step: the minimum over the active terms' own limits (stable_dt): advection (CFL 1 of the
@@ -36,7 +38,7 @@ from .curvature import curvature
 from .darcy import darcy_coefficient
 from .energy_advection import dissipation, energy_sweep, temperature_of
 from .marangoni import marangoni_face_forces
-from .momentum_advection import advection, advection_dt
+from .momentum_advection import advection_dt, momentum_sweep
 from .multigrid import PressureSolver
 from .projection import correct, divergence, face_mean, zero_walls
 from .recoil import recoil_face_forces
@@ -204,14 +206,9 @@ class FlowSolver:
         F = self.surface_forces(f, T, fm, rho_f)
         self.force_accel = max(float(np.abs(Fa / ra).max()) for Fa, ra in zip(F, rho_f))
         # 3. predictor right-hand side
-        if tm.advection:
-            A = tuple(np.empty_like(x) for x in U)
-            advection(U, h, A)
         rhs = []
         for a in range(3):
             r = rho_f[a] * U[a] / dt + F[a]
-            if tm.advection:
-                r -= rho_f[a] * A[a]
             if tm.gravity and a == 0:
                 r -= rho_f[a] * pr.gravity
             sl_in, sl_lo, sl_hi = _interior(a)
@@ -230,34 +227,42 @@ class FlowSolver:
         ps = PressureSolver(beta, h)
         ps.solve(div / dt, phi, tol=self.pressure_tol)
         correct(*U, phi, *beta, dt, h)
+        divergence(*U, h, div)
+        max_div = float(np.abs(div).max())
         p += phi
         p -= p.mean()
-        # 6. VOF and energy with the same fluxes, sub-cycled when the new velocity exceeds the VOF's bound
-        hook = None
+        # 6. VOF, energy and momentum with the same fluxes, sub-cycled when the new velocity exceeds the
+        #    VOF's bound; the advecting velocity is uⁿ⁺¹ frozen, the advected momentum is U itself
+        adv_U = tuple(x.copy() for x in U) if tm.advection else U
+        mass = list(face_mean(f * pr.rho1 + (1.0 - f) * pr.rho2)) if tm.advection else None
         if energy is not None:
             T_cur = T.copy()
             T_nxt = np.empty_like(T)
 
-            def hook(axis, Ua, flux, c, r):
+        def hook(axis, Ua, flux, c, r):
+            if energy is not None:
                 energy_sweep(energy.hv, T_cur, T, c, Ua, flux, axis, r, energy.H1, energy.c2, energy.T0, energy.dT)
                 temperature_of(energy.hv, f, T_cur, energy.H1, energy.c2, energy.T0, energy.dT, T_nxt)
                 T_cur[:] = T_nxt
+            if tm.advection:
+                momentum_sweep(U, adv_U, mass, axis, flux, c, r, pr.rho1, pr.rho2)
         adv = self._vof_for(f.shape)
-        courant = adv.max_sweep_courant(*U, dt)
+        courant = adv.max_sweep_courant(*adv_U, dt)
         n_sub = max(1, math.ceil(courant / MAX_SWEEP_COURANT - SUBSTEP_SLACK))
         for _ in range(n_sub):
             adv.steps = self.sweeps
-            adv.step(f, *U, dt / n_sub, after_sweep=hook)
+            adv.step(f, *adv_U, dt / n_sub, after_sweep=hook if (energy is not None or tm.advection) else None)
             self.sweeps += 1
         # 7. dissipation
         dissipated = 0.0
         if energy is not None:
-            q = dissipation(U, mu, h) * dt
+            q = dissipation(adv_U, mu, h) * dt
             energy.hv += q
             dissipated = float(q.sum()) * h ** 3
         self.umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in U)
         self.stats = {"viscous_iterations": visc.iterations, "pressure_iterations": ps.iterations, "vof_substeps": n_sub,
-                      "dissipated_J": dissipated, "umax": self.umax}
+                      "dissipated_J": dissipated, "umax": self.umax,
+                      "max_divergence_per_s": max_div}
 
 
 def _interior(a: int):
