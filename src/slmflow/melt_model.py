@@ -46,8 +46,8 @@ class MeltModel:
     4. conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11)
     5. Dirichlet cells (verification cases only) reset; the heat they took is booked as boundary heat
     6. flow on the active region (physics.flow; flow/melt_flow.py, order in flow/solver.py): Navier–Stokes
-       with the active surface terms, VOF advection of α1 and advection of the enthalpy with the same
-       fluxes (Eq. 6, 8, 10, 11); the interface-dependent terms (losses) follow the new α1. No flow step
+       with the active surface terms, VOF advection of α1 and advection of the enthalpy and the momentum
+       with the same fluxes (Eq. 6, 8, 10, 11); the interface-dependent terms (losses) follow the new α1. No flow step
        runs while nothing is molten.
 
     The stable time step is the minimum over the active terms' own limits, times numerics.cfl, and at most
