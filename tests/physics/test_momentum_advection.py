@@ -8,7 +8,7 @@ import numpy as np
 from slmflow.flow.momentum_advection import momentum_sweep
 from slmflow.flow.multigrid import PressureSolver
 from slmflow.flow.plic import volume_fraction_of
-from slmflow.flow.projection import correct, divergence, face_mean
+from slmflow.flow.projection import correct, divergence, face_mean, zero_walls
 from slmflow.flow.solver import FlowProperties, FlowSolver, FlowState, FlowTerms
 from slmflow.flow.vof import VOFAdvection
 
@@ -30,6 +30,7 @@ def _divergence_free(N, rng, scale=0.3):
         for b in range(3):
             pos = idx[b] + (0.0 if b == a else 0.5)
             x *= np.exp(-((pos - N / 2) / (N / 10)) ** 2)
+        zero_walls(x, a)
     div, p = np.empty(shape), np.zeros(shape)
     divergence(*U, 1.0, div)
     ones = tuple(np.ones_like(x) for x in U)

@@ -86,10 +86,11 @@ def _cross_sweep(u, u0, rho, M, D):
         Fm = np.empty(n1 + 1)
         Mc = np.empty(n1 + 1)
         for k in range(n2):
-            for j in range(n1 + 1):                  # the control volumes' sides: the edges
+            Mc[0] = Mc[n1] = Fm[0] = Fm[n1] = 0.0   # the sides on the box's walls carry nothing
+            for j in range(1, n1):                   # the control volumes' sides: the edges
                 m = 0.5 * (M[i - 1, j, k] + M[i, j, k])
                 Mc[j] = m
-                second = 0 < j < n1 and abs(m) <= MAX_MASS_COURANT * min(rho[i, j - 1, k], rho[i, j, k])
+                second = abs(m) <= MAX_MASS_COURANT * min(rho[i, j - 1, k], rho[i, j, k])
                 if m > 0.0:
                     slope = _minmod(u[i, j - 1, k] - u[i, j - 2, k], u[i, j, k] - u[i, j - 1, k]) if j >= 2 and second else 0.0
                     Fm[j] = m * (u[i, j - 1, k] + 0.5 * slope)
