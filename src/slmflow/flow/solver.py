@@ -234,7 +234,7 @@ class FlowSolver:
         # 6. VOF, energy and momentum with the same fluxes, sub-cycled when the new velocity exceeds the
         #    VOF's bound; the advecting velocity is uⁿ⁺¹ frozen, the advected momentum is U itself
         adv_U = tuple(x.copy() for x in U) if tm.advection else U
-        mass = list(face_mean(f * pr.rho1 + (1.0 - f) * pr.rho2)) if tm.advection else None
+        mass = [r.copy() for r in rho_f] if tm.advection else None     # the control volumes' masses
         if energy is not None:
             T_cur = T.copy()
             T_nxt = np.empty_like(T)
