@@ -13,6 +13,9 @@ from slmflow.flow.solver import FlowProperties, FlowSolver, FlowState, FlowTerms
 from slmflow.flow.vof import VOFAdvection
 
 RHO1, RHO2 = 4420.0, 1.0
+#: A viscosity [Pa s] small enough to leave a flow inviscid over a few steps (0 divides by zero in the
+#: harmonic edge means).
+INVISCID = 1e-12
 
 
 def _droplet(N, R, centre):
@@ -86,7 +89,7 @@ def test_heavy_droplet_keeps_its_speed_through_still_gas():
     N, R, V = 32, 5.0, 1.0
     h = 1e-6
     f = _droplet(N, R, (16.2, 15.7, 10.1))
-    props = FlowProperties(rho1=RHO1, rho2=RHO2, mu2=0.0, mu1_of_T=lambda T: np.zeros_like(T),
+    props = FlowProperties(rho1=RHO1, rho2=RHO2, mu2=INVISCID, mu1_of_T=lambda T: np.full_like(T, INVISCID),
                            melt_fraction_of_T=lambda T: np.ones_like(T), sigma=0.0, dsigma_dT=0.0,
                            recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
     solver = FlowSolver(props, FlowTerms(advection=True, surface_tension=False, marangoni=False, recoil=False,
