@@ -27,15 +27,19 @@ STATIC_SUBCELLS = 16
 SUPERHEAT_K = 500.0
 
 
-def _capillary_solver(material: str, h: float, curvature_of=curvature, pressure_tol: float = PRESSURE_TOL):
-    """A FlowSolver with momentum advection and surface tension only, for a molten isothermal droplet."""
+def _capillary_solver(material: str, h: float, curvature_of=curvature, pressure_tol: float = PRESSURE_TOL,
+                      viscosity_Pa_s: float | None = None, marangoni: bool = False):
+    """A FlowSolver with momentum advection and surface tension (and Marangoni stress when asked) for a
+    fully molten metal of constant viscosity (default: the material's at the liquidus)."""
     mat = load_material(material).spec
-    rho1 = mat.density_kg_per_m3[0].poly[0]
-    props = FlowProperties(rho1=rho1, rho2=mat.gas.density_kg_per_m3, mu2=mat.gas.viscosity_Pa_s,
-                           mu1_of_T=lambda T: np.full_like(T, mat.viscosity_liquidus_Pa_s),
+    mu1 = mat.viscosity_liquidus_Pa_s if viscosity_Pa_s is None else viscosity_Pa_s
+    props = FlowProperties(rho1=mat.density_kg_per_m3[0].poly[0], rho2=mat.gas.density_kg_per_m3,
+                           mu2=mat.gas.viscosity_Pa_s, mu1_of_T=lambda T: np.full_like(T, mu1),
                            melt_fraction_of_T=lambda T: np.ones_like(T), sigma=mat.surface_tension_N_per_m,
-                           dsigma_dT=0.0, recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
-    terms = FlowTerms(advection=True, surface_tension=True, marangoni=False, recoil=False, darcy=False, gravity=False)
+                           dsigma_dT=mat.dsigma_dT_N_per_m_K if marangoni else 0.0,
+                           recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
+    terms = FlowTerms(advection=True, surface_tension=True, marangoni=marangoni, recoil=False, darcy=False,
+                      gravity=False)
     return FlowSolver(props, terms, h, pressure_tol=pressure_tol, curvature_of=curvature_of), mat
 
 
@@ -162,16 +166,10 @@ def marangoni_layer(depth_um: float = 20.0, grad_T_K_per_m: float = 2e4, viscosi
     3τ/(2d) that a slight tilt of the surface sets up. A viscous liquid (μ = 0.05 Pa s by default; Re ~ 1e-3)
     keeps the settling time within reach. Returns the profile at mid-box against the solution."""
     from ..analytic import marangoni_lubrication
-    mat = load_material(material).spec
     d, h = depth_um * 1e-6, depth_um * 1e-6 / LAYER_CELLS
     nz, nx = LAYER_CELLS * (1 + LAYER_GAS_DEPTHS), LAYER_CELLS * LAYER_LENGTH_DEPTHS
-    rho1, sigma, dsdT = mat.density_kg_per_m3[0].poly[0], mat.surface_tension_N_per_m, mat.dsigma_dT_N_per_m_K
-    props = FlowProperties(rho1=rho1, rho2=mat.gas.density_kg_per_m3, mu2=mat.gas.viscosity_Pa_s,
-                           mu1_of_T=lambda T: np.full_like(T, viscosity_Pa_s),
-                           melt_fraction_of_T=lambda T: np.ones_like(T), sigma=sigma, dsigma_dT=dsdT,
-                           recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
-    terms = FlowTerms(advection=True, surface_tension=True, marangoni=True, recoil=False, darcy=False, gravity=False)
-    solver = FlowSolver(props, terms, h, pressure_tol=PRESSURE_TOL)
+    solver, mat = _capillary_solver(material, h, viscosity_Pa_s=viscosity_Pa_s, marangoni=True)
+    rho1, sigma, dsdT = solver.props.rho1, solver.props.sigma, solver.props.dsigma_dT
     f = np.zeros((nz, 1, nx))                               # (z, y, x) as in the melt stage
     f[:LAYER_CELLS] = 1.0
     x = (np.arange(nx) + 0.5) * h

@@ -5,7 +5,7 @@ or a verification case's box).
 ``FlowSolver.step(state, f, T, dt)`` advances, in this order (incremental-pressure projection):
 
 1. properties at tⁿ: ρ = α1ρ1 + (1 − α1)ρ2 and μ = α1μ1(T) + (1 − α1)μ2 (Eq. 7, 14) in the cells; face
-   densities ρ_f (projection.face_mean); the Darcy coefficient D (darcy.py) when physics.darcy
+   densities ρ_f (projection.face_density); the Darcy coefficient D (darcy.py) when physics.darcy
 2. surface forces on the faces, each only when its term is on, times 2ρ_f/(ρ1 + ρ2) (Eq. 8):
    surface tension (balanced-force CSF, height-function κ), recoil pressure, Marangoni stress
 3. predictor right-hand side r = ρ_f uⁿ/Δt + ρ_f g + F − ∇pⁿ (uⁿ already advected: step 6 of the step before)
@@ -40,7 +40,7 @@ from .energy_advection import dissipation, energy_sweep, temperature_of
 from .marangoni import marangoni_face_forces
 from .momentum_advection import advection_dt, momentum_sweep
 from .multigrid import PressureSolver
-from .projection import correct, divergence, face_mean, zero_walls
+from .projection import correct, divergence, face_density, face_mean, zero_walls
 from .recoil import recoil_face_forces
 from .surface_tension import capillary_dt, csf_face_forces
 from .viscosity import VISCOUS_TOL, ViscousSolve
@@ -176,7 +176,7 @@ class FlowSolver:
         implicit viscous solve spreads it off the faces where ∇p cancels it: a droplet at rest with an exact
         κ then starts at 3e-2 m/s instead of round-off. Call it once where a run starts at rest."""
         pr = self.props
-        rho_f = face_mean(f * pr.rho1 + (1.0 - f) * pr.rho2)
+        rho_f = face_density(f, pr.rho1, pr.rho2)
         fm = pr.melt_fraction_of_T(T) if self.terms.marangoni else None
         F = self.surface_forces(f, T, fm, rho_f)
         G = []
@@ -197,8 +197,7 @@ class FlowSolver:
         pr, h, tm = self.props, self.h, self.terms
         U, p = state.U, state.p
         # 1. properties
-        rho = f * pr.rho1 + (1.0 - f) * pr.rho2
-        rho_f = face_mean(rho)
+        rho_f = face_density(f, pr.rho1, pr.rho2)
         mu = f * pr.mu1_of_T(T) + (1.0 - f) * pr.mu2
         fm = pr.melt_fraction_of_T(T) if (tm.darcy or tm.marangoni) else None
         D_f = face_mean(darcy_coefficient(f, fm, pr.K_c, pr.C_k)) if tm.darcy else None
