@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from ..thermal import invert_enthalpy
+from .viscosity import edge_viscosities
 
 
 @njit(cache=True)
@@ -101,7 +102,6 @@ def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float) -> np.ndarr
     half volume to its two). Written this way the heat equals the kinetic energy the viscous term removes;
     a cell-centred strain with the cell's μ would put a solid cell's μ = 10^7.5 Pa s on the melt's shear
     next to it and heat that cell by 1e4 K in one step (measured)."""
-    from .viscosity import edge_viscosities
     phi = np.zeros_like(mu)
     for a in range(3):
         phi += 2.0 * mu * (np.diff(U[a], axis=a) / h) ** 2
