@@ -23,6 +23,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import sys
@@ -307,10 +308,9 @@ def flow_grid_ladder() -> None:
     print(f"  wrote {OUT / 'speed_vs_error_flow.csv'} and .png")
 
 
-def thermal_step_speed(bw: float) -> None:
+def thermal_step_speed() -> None:
     from slmflow.config import validate_scene
     from slmflow.melt_model import MeltModel
-    from slmflow.thermal import conduct_update
 
     sc = validate_scene({
         "material": "Ti6Al4V", "domain": {"size_um": [720, 400, 220], "cell_um": 4, "substrate_um": 80},
@@ -320,21 +320,30 @@ def thermal_step_speed(bw: float) -> None:
     n = m.grid.ncells
     for _ in range(300):  # heat up: a melt pool under the beam, so the table walks are realistic
         m.step(m.stable_dt())
-    reps = 20
-    t_step = min(_timed(lambda: m.step(m.stable_dt())) for _ in range(reps))
+    reps, rounds = 5, 4
     c, tb = m.conduction, m.tables
-    h, T = m.h.copy(), m.T.copy()
-    T2, k2 = np.empty_like(T), np.empty_like(T)
-    args = lambda: (h, T, c.k, m.alpha, 1e-9, c.inv_dx2, tb.h1, tb.c1, tb.k1, tb.rho_c2, tb.k2, tb.T0, tb.dT, T2, k2)  # noqa: E731
-    conduct_update(*args())
-    t_kernel = min(_timed(lambda: conduct_update(*args())) for _ in range(reps))
+    dt = m.stable_dt()
+
+    def kernel_step():  # one genuine conduction step (no laser, no losses): the state moves on as in a run
+        m.T, _ = c.step(m.h, m.T, dt)
+
+    kernel_step()
+    hs = m.h.copy()
+    plain_stencil(hs, m.T, c.k, 1e-9, c.inv_dx2)
+    # Shared machines drift: the triad, the kernel and the reference are timed in alternating rounds and the
+    # best of each is kept, so a quiet moment is seen by all of them.
+    t_step = t_kernel = t_plain = math.inf
+    bw = 0.0
+    for _ in range(rounds):
+        bw = max(bw, triad_bandwidth(reps=3))
+        t_step = min(t_step, min(_timed(lambda: m.step(m.stable_dt())) for _ in range(reps)))
+        t_kernel = min(t_kernel, min(_timed(kernel_step) for _ in range(reps)))
+        t_plain = min(t_plain, min(_timed(lambda: plain_stencil(hs, m.T, c.k, 1e-9, c.inv_dx2)) for _ in range(reps)))
     bytes_per_cell = 7 * 8  # read h, T, k, α'; write h, T, k
-    print(f"  grid {m.grid.shape[::-1]} = {n:,} cells; active terms: {', '.join(m.active_terms)}")
+    print(f"  grid {m.grid.shape[::-1]} = {n:,} cells; active terms: {', '.join(m.active_terms)}; "
+          f"triad (same rounds) {bw / 1e9:.1f} GB/s")
     print(f"  conduction kernel: {n / t_kernel:.3e} cell-updates/s, {bytes_per_cell * n / t_kernel / 1e9:.1f} GB/s "
           f"→ ratio to triad {bytes_per_cell * n / t_kernel / bw:.2f} (target ≥ 0.6)")
-    hs = h.copy()
-    plain_stencil(hs, T, c.k, 1e-9, c.inv_dx2)
-    t_plain = min(_timed(lambda: plain_stencil(hs, T, c.k, 1e-9, c.inv_dx2)) for _ in range(reps))
     print(f"  reference, plain variable-k 7-point stencil (no enthalpy inversion, no k(T), interior only): "
           f"{n / t_plain:.3e} cell-updates/s, ratio to triad {4 * 8 * n / t_plain / bw:.2f} (reads h, T, k, writes h)")
     print(f"  whole thermal step (laser + losses + conduction): {t_step * 1e3:.1f} ms, {n / t_step:.3e} cell-updates/s, "
@@ -525,7 +534,7 @@ def main() -> None:
     bw = triad_bandwidth()
     print(f"triad bandwidth: {bw / 1e9:.1f} GB/s")
     print("(b) thermal step on the paper's 180×100×55 grid")
-    thermal_step_speed(bw)
+    thermal_step_speed()
     print("(c) DEM speed")
     dem_speed()
     print("(d) powder: gas on/off, spread-layer packing over seeds")

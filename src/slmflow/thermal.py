@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 from .materials import PropertyTables
 
@@ -122,98 +122,156 @@ def invert_enthalpy(hv, ak, Tguess, h1, c2, T0, dT):
 
 # Fast-math flags for the update kernel: reassociation, reciprocal and contraction let LLVM vectorise the
 # stencil rows; 'nnan'/'ninf' are deliberately left out so the NaN guard below is not optimised away.
+# error_model="numpy" drops Python's ZeroDivisionError branch from every division (the denominators are
+# positive by construction), which is what lets the rows vectorise at all.
 _FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+_KERNEL = dict(cache=True, fastmath=_FAST, error_model="numpy")
 
 
-@njit(cache=True, inline="always", fastmath=_FAST)
+@njit(cache=True, inline="always", fastmath=_FAST, error_model="numpy")
 def _harmonic(ki, kj):
     return 2.0 * ki * kj / (ki + kj)
 
 
-@njit(cache=True, parallel=True, fastmath=_FAST)
-def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k_out):
+@njit(parallel=True, **_KERNEL)
+def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k_out, blocks):
     """One explicit conduction step of Eq. 11 on enthalpy, in place on h; T_out = T(h), k_out = k(T_out).
 
     Returns (rate, bad): rate = max_i Σ_f k_f/(C_i Δx²) for the k used here (the next step's limit);
     bad = number of cells whose new temperature is not finite or off the property table.
 
-    Per (z, y) row, in three branch-free-as-possible sweeps (this is what makes the kernel vectorise):
-    y/z faces with 0/1 weights at the walls (adiabatic), x faces once each and applied to both cells
-    (exactly antisymmetric, so the fluxes telescope), then the stability rate and the table inversion
-    with k(T_new) interpolated at the same table index. Conductivities are positive (materials.py), so
-    the harmonic mean needs no zero guard.
+    The domain is cut into `blocks` (the thread count) slabs of y rows, run in parallel; each slab walks its
+    rows plane by plane and computes every face conductivity once: x faces per row, the y face above a row
+    kept for the next row, the z face above a row kept for the same row of the next plane (walls are zero
+    faces: adiabatic). Slabs in y, not z, give every thread the same mix of metal and gas planes. A face's
+    flux enters its two cells with opposite signs, so the fluxes telescope. Then, per row, the stability rate and the inversion of the tabulated h(T, α')
+    on the table bracket of the old temperature (one table read per property, vectorised arithmetic); the
+    few cells that leave their bracket in one step take the table walk (invert_enthalpy). Rows with no
+    metal (pure gas: h = c2 (T − T0), constant k2) need no table at all. Conductivities are positive
+    (materials.py), so the harmonic mean needs no zero guard.
     """
     nz, ny, nx = h.shape
     inv_dT = 1.0 / dT
     n = h1.size
     T_top = T0 + dT * (n - 1)
     c = dt * inv_dx2
-    rmax = 0.0
-    bad = 0
-    for z in prange(nz):
-        wzm = 1.0 if z > 0 else 0.0
-        wzp = 1.0 if z < nz - 1 else 0.0
-        zm = max(z - 1, 0)
-        zp = min(z + 1, nz - 1)
+    nblock = max(1, min(ny, blocks))
+    rate_bits = np.zeros(nblock, np.int64)  # per-block results, reduced after the parallel loop
+    bad = np.zeros(nblock, np.int64)
+    for blk in prange(nblock):
+        y0 = blk * ny // nblock
+        y1 = (blk + 1) * ny // nblock
+        gz = np.zeros((y1 - y0, nx))  # conductivity of the z face below each cell of the block's plane
+        gy = np.empty(nx)             # conductivity of the y face below each cell of the current row
+        gx = np.zeros(nx + 1)         # x faces of the row; gx[0] = gx[nx] = 0 are the walls
+        Tp = np.empty(nx + 2)         # the row's T with a copied ghost at each end
         s_row = np.empty(nx)
-        for y in range(ny):
-            wym = 1.0 if y > 0 else 0.0
-            wyp = 1.0 if y < ny - 1 else 0.0
-            ym = max(y - 1, 0)
-            yp = min(y + 1, ny - 1)
-            Tr, kr, hr, ar = T[z, y], k[z, y], h[z, y], a[z, y]
-            Tym, kym, Typ, kyp = T[z, ym], k[z, ym], T[z, yp], k[z, yp]
-            Tzm, kzm, Tzp, kzp = T[zm, y], k[zm, y], T[zp, y], k[zp, y]
-            To, ko = T_out[z, y], k_out[z, y]
-            for x in range(nx):
-                Ti = Tr[x]
-                ki = kr[x]
-                f3 = wym * _harmonic(ki, kym[x])
-                f4 = wyp * _harmonic(ki, kyp[x])
-                f5 = wzm * _harmonic(ki, kzm[x])
-                f6 = wzp * _harmonic(ki, kzp[x])
-                q = f3 * (Tym[x] - Ti) + f4 * (Typ[x] - Ti) + f5 * (Tzm[x] - Ti) + f6 * (Tzp[x] - Ti)
-                s_row[x] = f3 + f4 + f5 + f6
-                hr[x] += c * q
-            for x in range(nx - 1):
-                f = _harmonic(kr[x], kr[x + 1])
-                g = c * f * (Tr[x + 1] - Tr[x])
-                hr[x] += g
-                hr[x + 1] -= g
-                s_row[x] += f
-                s_row[x + 1] += f
-            for x in range(nx):
-                ak = ar[x]
-                xi = (Tr[x] - T0) * inv_dT
-                i = min(max(int(xi), 0), n - 2)
-                fr = xi - i
-                ci = ak * (c1[i] + fr * (c1[i + 1] - c1[i])) + (1.0 - ak) * c2
-                rmax = max(rmax, s_row[x] * inv_dx2 / ci)
-            for x in range(nx):
-                Ti = Tr[x]
-                ak = ar[x]
-                hv = hr[x]
-                if ak == 0.0:  # pure gas: h = c2 (T − T0), no table
-                    Tn = T0 + hv / c2
-                    if math.isfinite(Tn) and T0 <= Tn <= T_top:
+        dh = np.empty(nx)             # the row's enthalpy change
+        s_bits = s_row.view(np.int64)  # positive doubles order as their bit patterns: an integer max vectorises
+        idx = np.empty(nx, np.int64)
+        hl, hu = np.empty(nx), np.empty(nx)
+        cl, cu = np.empty(nx), np.empty(nx)
+        kl, ku = np.empty(nx), np.empty(nx)
+        slow = np.empty(nx, np.int64)
+        rb = 0
+        nbad = 0
+        for z in range(nz):
+            wzp = 1.0 if z < nz - 1 else 0.0
+            zm = max(z - 1, 0)
+            zp = min(z + 1, nz - 1)
+            if y0 > 0:
+                for x in range(nx):
+                    gy[x] = _harmonic(k[z, y0 - 1, x], k[z, y0, x])
+            else:
+                gy[:] = 0.0
+            for y in range(y0, y1):
+                wyp = 1.0 if y < ny - 1 else 0.0
+                ym = max(y - 1, 0)
+                yp = min(y + 1, ny - 1)
+                Tr, kr, hr, ar = T[z, y], k[z, y], h[z, y], a[z, y]
+                Tym, Typ, kyp = T[z, ym], T[z, yp], k[z, yp]
+                Tzm, Tzp, kzp = T[zm, y], T[zp, y], k[zp, y]
+                To, ko, gzr = T_out[z, y], k_out[z, y], gz[y - y0]
+                for x in range(nx - 1):
+                    gx[x + 1] = _harmonic(kr[x], kr[x + 1])
+                Tp[0] = Tr[0]
+                Tp[nx + 1] = Tr[nx - 1]
+                for x in range(nx):
+                    Tp[x + 1] = Tr[x]
+                for x in range(nx):
+                    Ti = Tp[x + 1]
+                    ki = kr[x]
+                    f1 = gx[x]
+                    f2 = gx[x + 1]
+                    f3 = gy[x]
+                    f4 = wyp * _harmonic(ki, kyp[x])
+                    f5 = gzr[x]
+                    f6 = wzp * _harmonic(ki, kzp[x])
+                    q = (f1 * (Tp[x] - Ti) + f2 * (Tp[x + 2] - Ti) + f3 * (Tym[x] - Ti) + f4 * (Typ[x] - Ti)
+                         + f5 * (Tzm[x] - Ti) + f6 * (Tzp[x] - Ti))
+                    s_row[x] = f1 + f2 + f3 + f4 + f5 + f6
+                    dh[x] = c * q
+                    hr[x] += dh[x]
+                    gy[x] = f4
+                    gzr[x] = f6
+                metal = 0.0
+                for x in range(nx):
+                    metal += ar[x]
+                if metal == 0.0:  # pure gas: h = c2 (T − T0), k = k2
+                    for x in range(nx):
+                        Tn = T0 + hr[x] / c2
+                        s_row[x] = s_row[x] / c2
+                        slow[x] = 0 if (Tn >= T0) & (Tn <= T_top) else 1
                         To[x] = Tn
-                    else:
-                        bad += 1
-                        To[x] = Ti
-                    ko[x] = k2
-                    continue
-                Tn = invert_enthalpy(hv, ak, Ti, h1, c2, T0, dT)
-                if not math.isfinite(Tn):
-                    bad += 1
-                    To[x] = Ti
-                    ko[x] = kr[x]
-                    continue
-                To[x] = Tn
-                xi = (Tn - T0) * inv_dT
-                i = min(max(int(xi), 0), n - 2)
-                fr = xi - i
-                ko[x] = ak * (k1[i] + fr * (k1[i + 1] - k1[i])) + (1.0 - ak) * k2
-    return rmax, bad
+                        ko[x] = k2
+                else:
+                    for x in range(nx):
+                        idx[x] = min(max(int((Tr[x] - T0) * inv_dT), 0), n - 2)
+                    for x in range(nx):
+                        i = idx[x]
+                        cl[x], cu[x] = c1[i], c1[i + 1]
+                    for x in range(nx):  # C at the old T: the rate, and a first guess of the new bracket
+                        ak = ar[x]
+                        i = idx[x]
+                        fr = (Tr[x] - T0) * inv_dT - i
+                        inv_c = 1.0 / (ak * (cl[x] + fr * (cu[x] - cl[x])) + (1.0 - ak) * c2)
+                        s_row[x] = s_row[x] * inv_c
+                        idx[x] = min(max(int((Tr[x] + dh[x] * inv_c - T0) * inv_dT), 0), n - 2)
+                    for x in range(nx):
+                        i = idx[x]
+                        hl[x], hu[x] = h1[i], h1[i + 1]
+                        kl[x], ku[x] = k1[i], k1[i + 1]
+                    for x in range(nx):
+                        ak = ar[x]
+                        b = 1.0 - ak
+                        i = idx[x]
+                        lo = ak * hl[x] + b * c2 * (i * dT)
+                        hi = ak * hu[x] + b * c2 * ((i + 1) * dT)
+                        t = (hr[x] - lo) / (hi - lo)
+                        slow[x] = 0 if (t >= 0.0) & (t <= 1.0) else 1
+                        To[x] = T0 + dT * (i + t)
+                        ko[x] = ak * (kl[x] + t * (ku[x] - kl[x])) + b * k2
+                nslow = 0
+                for x in range(nx):
+                    rb = max(rb, s_bits[x])
+                    nslow += slow[x]
+                if nslow > 0:  # left the table bracket (or not finite): walk the table
+                    for x in range(nx):
+                        if slow[x]:
+                            Tn = invert_enthalpy(hr[x], ar[x], Tr[x], h1, c2, T0, dT)
+                            if not math.isfinite(Tn):
+                                nbad += 1
+                                To[x] = Tr[x]
+                                ko[x] = kr[x]
+                                continue
+                            To[x] = Tn
+                            ak = ar[x]
+                            xi = (Tn - T0) * inv_dT
+                            i = min(max(int(xi), 0), n - 2)
+                            ko[x] = ak * (k1[i] + (xi - i) * (k1[i + 1] - k1[i])) + (1.0 - ak) * k2
+        rate_bits[blk] = rb
+        bad[blk] = nbad
+    return rate_bits.view(np.float64).max() * inv_dx2, bad.sum()
 
 
 @njit(cache=True, parallel=True)
@@ -266,7 +324,7 @@ class Conduction:
         The returned array replaces T (the old one becomes this object's scratch buffer)."""
         tb = self.tb
         rate, bad = conduct_update(h, T, self.k, self.alpha, dt, self.inv_dx2, tb.h1, tb.c1, tb.k1,
-                                   tb.rho_c2, tb.k2, tb.T0, tb.dT, self._T2, self._k2)
+                                   tb.rho_c2, tb.k2, tb.T0, tb.dT, self._T2, self._k2, get_num_threads())
         self.rate = rate
         T_new = self._T2
         self._T2 = T
