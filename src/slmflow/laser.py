@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .config import UM, Scene
 from .grid import Grid
@@ -125,50 +125,68 @@ def _tophat_columns(xf, yf, dx, X, Y, R, power, nsub, i0, i1, j0, j1, out):
 METAL_MIN = 1e-12
 
 
+#: |x| beyond which erf(x) is ±1 in double precision (erfc(6) = 2e-17, below half an ulp of 1): cold metal
+#: (γ = γ1) and boiling metal (γ = γ2) skip the erf call.
+ERF_SATURATED = 6.0
+
+
 @njit(cache=True, inline="always")
 def _gamma(T, g1, g2, cw, mid):
     """γ(T) of Eq. 13: γ1 + (γ2 − γ1)/2·[1 + erf(4/(T_LV − T_l)·(T − (T_LV + T_l)/2))]."""
-    return g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(cw * (T - mid)))
+    x = cw * (T - mid)
+    if x <= -ERF_SATURATED:
+        return g1
+    if x >= ERF_SATURATED:
+        return g2
+    return g1 + 0.5 * (g2 - g1) * (1.0 + math.erf(x))
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tlv):
     """Absorb each column's power down the column (Eq. 12–13) straight into the enthalpy h.
 
-    Returns the power deposited [W] (the columns' total, unless a column holds no metal at all)."""
+    Returns the power deposited [W] (the columns' total, unless a column holds no metal at all). Rows of
+    columns run in parallel, and each row is swept plane by plane (top down) with the columns side by side,
+    so the grid is read in contiguous runs instead of one plane apart."""
     nz = a.shape[0]
     cw = 4.0 / (Tlv - Tl)
     mid = 0.5 * (Tlv + Tl)
-    deposited = 0.0
-    for j in range(j0, j1):
-        for i in range(i0, i1):
-            P = colP[j, i]
-            if P == 0.0:
-                continue
-            tau = 0.0
-            depth = 0.0
-            for k in range(nz - 1, -1, -1):
-                if a[k, j, i] > METAL_MIN:
-                    tau += _gamma(T[k, j, i], g1, g2, cw, mid) * a[k, j, i] * dz
-                    depth += a[k, j, i]
-            if tau == 0.0:
-                continue
-            # the plate below is opaque: what would pass the bottom is redistributed — unless the column
-            # holds less than one cell of metal (a depression drilled through), then it passes through
-            norm = P / (1.0 - math.exp(-tau)) if depth >= 1.0 else P
-            tau = 0.0
-            e_top = 1.0
-            for k in range(nz - 1, -1, -1):
-                ak = a[k, j, i]
-                if ak <= METAL_MIN:
+    nrow = max(j1 - j0, 0)
+    ncol = max(i1 - i0, 0)
+    row_power = np.zeros(nrow)
+    for jj in prange(nrow):
+        j = j0 + jj
+        tau = np.zeros(ncol)          # optical depth from the top
+        depth = np.zeros(ncol)        # metal in the column [cells]
+        dtau = np.zeros((nz, ncol))   # γ·α'·Δz of each cell (0 for gas), reused by the deposit pass
+        for k in range(nz - 1, -1, -1):
+            for c in range(ncol):
+                ak = a[k, j, i0 + c]
+                if ak > METAL_MIN:
+                    d = _gamma(T[k, j, i0 + c], g1, g2, cw, mid) * ak * dz
+                    dtau[k, c] = d
+                    tau[c] += d
+                    depth[c] += ak
+        # the plate below is opaque: what would pass the bottom is redistributed — unless the column holds
+        # less than one cell of metal (a depression drilled through), then it passes through
+        norm = np.zeros(ncol)
+        for c in range(ncol):
+            P = colP[j, i0 + c]
+            if P != 0.0 and tau[c] != 0.0:
+                norm[c] = P / (1.0 - math.exp(-tau[c])) if depth[c] >= 1.0 else P
+        tau[:] = 0.0
+        e_top = np.ones(ncol)
+        for k in range(nz - 1, -1, -1):
+            for c in range(ncol):
+                if norm[c] == 0.0 or dtau[k, c] == 0.0:
                     continue
-                tau += _gamma(T[k, j, i], g1, g2, cw, mid) * ak * dz
-                e_bot = math.exp(-tau)
-                q = norm * (e_top - e_bot)
-                h[k, j, i] += dt * q * inv_vol
-                deposited += q
-                e_top = e_bot
-    return deposited
+                tau[c] += dtau[k, c]
+                e_bot = math.exp(-tau[c])
+                q = norm[c] * (e_top[c] - e_bot)
+                h[k, j, i0 + c] += dt * q * inv_vol
+                row_power[jj] += q
+                e_top[c] = e_bot
+    return row_power.sum()
 
 
 @njit(cache=True)

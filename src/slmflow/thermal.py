@@ -144,16 +144,20 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
     rows plane by plane and computes every face conductivity once: x faces per row, the y face above a row
     kept for the next row, the z face above a row kept for the same row of the next plane (walls are zero
     faces: adiabatic). Slabs in y, not z, give every thread the same mix of metal and gas planes. A face's
-    flux enters its two cells with opposite signs, so the fluxes telescope. Then, per row, the stability rate and the inversion of the tabulated h(T, α')
-    on the table bracket of the old temperature (one table read per property, vectorised arithmetic); the
-    few cells that leave their bracket in one step take the table walk (invert_enthalpy). Rows with no
-    metal (pure gas: h = c2 (T − T0), constant k2) need no table at all. Conductivities are positive
-    (materials.py), so the harmonic mean needs no zero guard.
+    flux enters its two cells with opposite signs, so the fluxes telescope.
+
+    Then, per row, the stability rate from C(T_old), and the inversion of the tabulated h(T, α'): the new
+    enthalpy (conduction here, plus the laser and losses applied before this kernel) is placed on the line
+    of T_old's table bracket, which names the new bracket, and inverted exactly on that one (table reads,
+    then vectorised arithmetic); the few cells whose slope changes on the way (the edges of the latent
+    range) take the table walk (invert_enthalpy). Rows with no metal (pure gas: h = c2 (T − T0), constant
+    k2) need no table. Conductivities are positive (materials.py), so the harmonic mean needs no zero guard.
     """
     nz, ny, nx = h.shape
     inv_dT = 1.0 / dT
     n = h1.size
     T_top = T0 + dT * (n - 1)
+    top = n - 2.0  # the last bracket
     c = dt * inv_dx2
     nblock = max(1, min(ny, blocks))
     rate_bits = np.zeros(nblock, np.int64)  # per-block results, reduced after the parallel loop
@@ -166,7 +170,6 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
         gx = np.zeros(nx + 1)         # x faces of the row; gx[0] = gx[nx] = 0 are the walls
         Tp = np.empty(nx + 2)         # the row's T with a copied ghost at each end
         s_row = np.empty(nx)
-        dh = np.empty(nx)             # the row's enthalpy change
         s_bits = s_row.view(np.int64)  # positive doubles order as their bit patterns: an integer max vectorises
         idx = np.empty(nx, np.int64)
         hl, hu = np.empty(nx), np.empty(nx)
@@ -210,8 +213,7 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                     q = (f1 * (Tp[x] - Ti) + f2 * (Tp[x + 2] - Ti) + f3 * (Tym[x] - Ti) + f4 * (Typ[x] - Ti)
                          + f5 * (Tzm[x] - Ti) + f6 * (Tzp[x] - Ti))
                     s_row[x] = f1 + f2 + f3 + f4 + f5 + f6
-                    dh[x] = c * q
-                    hr[x] += dh[x]
+                    hr[x] += c * q
                     gy[x] = f4
                     gzr[x] = f6
                 metal = 0.0
@@ -229,14 +231,20 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                         idx[x] = min(max(int((Tr[x] - T0) * inv_dT), 0), n - 2)
                     for x in range(nx):
                         i = idx[x]
+                        hl[x], hu[x] = h1[i], h1[i + 1]
                         cl[x], cu[x] = c1[i], c1[i + 1]
-                    for x in range(nx):  # C at the old T: the rate, and a first guess of the new bracket
+                    for x in range(nx):  # the rate from C(T_old); the new bracket by the old bracket's line
                         ak = ar[x]
+                        b = 1.0 - ak
                         i = idx[x]
                         fr = (Tr[x] - T0) * inv_dT - i
-                        inv_c = 1.0 / (ak * (cl[x] + fr * (cu[x] - cl[x])) + (1.0 - ak) * c2)
-                        s_row[x] = s_row[x] * inv_c
-                        idx[x] = min(max(int((Tr[x] + dh[x] * inv_c - T0) * inv_dT), 0), n - 2)
+                        s_row[x] = s_row[x] / (ak * (cl[x] + fr * (cu[x] - cl[x])) + b * c2)
+                        lo = ak * hl[x] + b * c2 * (i * dT)
+                        hi = ak * hu[x] + b * c2 * ((i + 1) * dT)
+                        xe = i + (hr[x] - lo) / (hi - lo)
+                        xe = xe if xe >= 0.0 else 0.0  # (a NaN lands here too)
+                        xe = xe if xe <= top else top
+                        idx[x] = int(xe)
                     for x in range(nx):
                         i = idx[x]
                         hl[x], hu[x] = h1[i], h1[i + 1]
