@@ -133,6 +133,17 @@ def _harmonic(ki, kj):
     return 2.0 * ki * kj / (ki + kj)
 
 
+@njit(cache=True, inline="always")
+def _same_bracket(idx):
+    """All entries equal (an integer min/max, which vectorises)."""
+    lo = idx[0]
+    hi = idx[0]
+    for x in range(idx.size):
+        lo = min(lo, idx[x])
+        hi = max(hi, idx[x])
+    return lo == hi
+
+
 @njit(parallel=True, **_KERNEL)
 def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k_out, blocks):
     """One explicit conduction step of Eq. 11 on enthalpy, in place on h; T_out = T(h), k_out = k(T_out).
@@ -229,10 +240,14 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                 else:
                     for x in range(nx):
                         idx[x] = min(max(int((Tr[x] - T0) * inv_dT), 0), n - 2)
-                    for x in range(nx):
-                        i = idx[x]
-                        hl[x], hu[x] = h1[i], h1[i + 1]
-                        cl[x], cu[x] = c1[i], c1[i + 1]
+                    if _same_bracket(idx):  # e.g. a cold row at the initial temperature: no gathers
+                        i = idx[0]
+                        hl[:], hu[:], cl[:], cu[:] = h1[i], h1[i + 1], c1[i], c1[i + 1]
+                    else:
+                        for x in range(nx):
+                            i = idx[x]
+                            hl[x], hu[x] = h1[i], h1[i + 1]
+                            cl[x], cu[x] = c1[i], c1[i + 1]
                     for x in range(nx):  # the rate from C(T_old); the new bracket by the old bracket's line
                         ak = ar[x]
                         b = 1.0 - ak
@@ -245,10 +260,14 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                         xe = xe if xe >= 0.0 else 0.0  # (a NaN lands here too)
                         xe = xe if xe <= top else top
                         idx[x] = int(xe)
-                    for x in range(nx):
-                        i = idx[x]
-                        hl[x], hu[x] = h1[i], h1[i + 1]
-                        kl[x], ku[x] = k1[i], k1[i + 1]
+                    if _same_bracket(idx):
+                        i = idx[0]
+                        hl[:], hu[:], kl[:], ku[:] = h1[i], h1[i + 1], k1[i], k1[i + 1]
+                    else:
+                        for x in range(nx):
+                            i = idx[x]
+                            hl[x], hu[x] = h1[i], h1[i + 1]
+                            kl[x], ku[x] = k1[i], k1[i + 1]
                     for x in range(nx):
                         ak = ar[x]
                         b = 1.0 - ak
