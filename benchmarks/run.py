@@ -3,8 +3,9 @@
 (a) Eagar–Tsai case (tests/physics/test_eagar_tsai.py) on a grid ladder: wall time vs relative error of
     melt-pool length, width and depth → benchmarks/out/speed_vs_error_thermal.csv and .png.
 (b) The thermal step on the paper's 180×100×55 grid: cell-updates/s, and the bandwidth it reaches
-    (bytes the conduction kernel must move per cell × cell-updates/s) as a ratio to a Numba triad
-    measured in the same run. Absolute times drift on shared machines; ratios are what to compare.
+    (bytes the conduction kernel must move per cell × cell-updates/s) as a ratio to a Numba triad timed
+    in alternating rounds with it (best of each). Absolute times drift on shared machines; ratios are
+    what to compare.
 (c) DEM: particle-steps/s on the demo pack scene and on a 10 000-particle bed, with the share of time in
     neighbour search vs contacts; if a `liggghts` binary is on PATH (Debian package liggghts), the same
     10 000-particle bed in it, side by side.
