@@ -134,14 +134,22 @@ def _harmonic(ki, kj):
 
 
 @njit(cache=True, inline="always")
-def _same_bracket(idx):
-    """All entries equal (an integer min/max, which vectorises)."""
+def _read_brackets(idx, ta, tb, al, au, bl, bu):
+    """al, au = ta[idx], ta[idx + 1] and bl, bu = tb[idx], tb[idx + 1]: the table values at both ends of each
+    cell's bracket. A row whose cells share one bracket (a cold row at the initial temperature) broadcasts
+    them instead of gathering per cell; the equality test is an integer min/max, which vectorises."""
     lo = idx[0]
     hi = idx[0]
     for x in range(idx.size):
         lo = min(lo, idx[x])
         hi = max(hi, idx[x])
-    return lo == hi
+    if lo == hi:
+        al[:], au[:], bl[:], bu[:] = ta[lo], ta[lo + 1], tb[lo], tb[lo + 1]
+        return
+    for x in range(idx.size):
+        i = idx[x]
+        al[x], au[x] = ta[i], ta[i + 1]
+        bl[x], bu[x] = tb[i], tb[i + 1]
 
 
 @njit(parallel=True, **_KERNEL)
@@ -240,14 +248,7 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                 else:
                     for x in range(nx):
                         idx[x] = min(max(int((Tr[x] - T0) * inv_dT), 0), n - 2)
-                    if _same_bracket(idx):  # e.g. a cold row at the initial temperature: no gathers
-                        i = idx[0]
-                        hl[:], hu[:], cl[:], cu[:] = h1[i], h1[i + 1], c1[i], c1[i + 1]
-                    else:
-                        for x in range(nx):
-                            i = idx[x]
-                            hl[x], hu[x] = h1[i], h1[i + 1]
-                            cl[x], cu[x] = c1[i], c1[i + 1]
+                    _read_brackets(idx, h1, c1, hl, hu, cl, cu)
                     for x in range(nx):  # the rate from C(T_old); the new bracket by the old bracket's line
                         ak = ar[x]
                         b = 1.0 - ak
@@ -260,14 +261,7 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                         xe = xe if xe >= 0.0 else 0.0  # (a NaN lands here too)
                         xe = xe if xe <= top else top
                         idx[x] = int(xe)
-                    if _same_bracket(idx):
-                        i = idx[0]
-                        hl[:], hu[:], kl[:], ku[:] = h1[i], h1[i + 1], k1[i], k1[i + 1]
-                    else:
-                        for x in range(nx):
-                            i = idx[x]
-                            hl[x], hu[x] = h1[i], h1[i + 1]
-                            kl[x], ku[x] = k1[i], k1[i + 1]
+                    _read_brackets(idx, h1, k1, hl, hu, kl, ku)
                     for x in range(nx):
                         ak = ar[x]
                         b = 1.0 - ak
