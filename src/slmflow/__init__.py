@@ -3,6 +3,7 @@
 import os as _os
 
 import numba as _numba
+from threadpoolctl import threadpool_limits as _threadpool_limits
 
 __version__ = "0.1.0"
 
@@ -12,3 +13,14 @@ __version__ = "0.1.0"
 # at 5 µs. An explicit NUMBA_THREADING_LAYER or NUMBA_THREADING_LAYER_PRIORITY in the environment wins.
 if "NUMBA_THREADING_LAYER" not in _os.environ and "NUMBA_THREADING_LAYER_PRIORITY" not in _os.environ:
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+
+#: Environment variable that sets the BLAS thread count (default 1).
+BLAS_THREADS_ENV = "SLMFLOW_BLAS_THREADS"
+
+# BLAS (numpy's OpenBLAS) runs on one thread. Its worker threads and Numba's OpenMP workers both spin-wait
+# after their parallel regions, and on a machine with as many cores as Numba threads they take the cores
+# from each other: on 2 cores a 33 k-element np.vdot took 38–50 ms right after a Numba parallel kernel
+# (10 µs alone), a 40 k-element Numba reduction 1.2–2.7 ms (25 µs), and the flow step on the benchmark's
+# 33 k-cell box 1.47 s (0.23 s with BLAS on one thread). The vectors slmflow hands to BLAS (dot products,
+# norms of one grid) gain nothing from its threads. Set at run time, so the import order does not matter.
+_threadpool_limits(limits=int(_os.environ.get(BLAS_THREADS_ENV, "1")), user_api="blas")
