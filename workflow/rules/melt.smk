@@ -31,8 +31,10 @@ rule melt:
     conda:
         "../envs/slmflow.yaml"
     shell:
-        # an interrupted run leaves melt.restart.nc next to the output; the rerun resumes from it
-        "slmflow melt {input} --out {output} --no-progress > {log} 2>&1"
+        # an interrupted run leaves melt.restart.nc next to the output; the rerun resumes from it. Numba
+        # gets the threads Snakemake grants the job (by default it takes every core, and --cores 2 then ran
+        # two jobs of two spinning OpenMP threads each on two cores)
+        "NUMBA_NUM_THREADS={threads} slmflow melt {input} --out {output} --no-progress > {log} 2>&1"
 
 
 rule metrics:

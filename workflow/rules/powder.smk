@@ -15,7 +15,7 @@ rule pack:
     conda:
         "../envs/slmflow.yaml"
     shell:
-        "slmflow pack {input} --out {output} --no-progress > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} slmflow pack {input} --out {output} --no-progress > {log} 2>&1"
 
 
 rule layer:
@@ -34,7 +34,7 @@ rule layer:
     conda:
         "../envs/slmflow.yaml"
     shell:
-        "slmflow layer {input.study} --in {input.below} --out {output} --no-progress > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} slmflow layer {input.study} --in {input.below} --out {output} --no-progress > {log} 2>&1"
 
 
 rule bed_figure:
