@@ -125,6 +125,50 @@ _stress_apply_serial = njit(cache=True)(stress_apply.py_func)
 _stress_diagonal_serial = njit(cache=True)(stress_diagonal.py_func)
 
 
+@njit(cache=True, parallel=True)
+def _cg_advance(u, r, d, Ad, inv_diag, z, alpha):
+    """One component of a CG iteration in one pass: u += α d, r −= α A d, z = r / diag (Jacobi); returns
+    (r·r, r·z). Flat C-contiguous arrays."""
+    rr = 0.0
+    rz = 0.0
+    for q in prange(u.size):
+        u[q] += alpha * d[q]
+        rq = r[q] - alpha * Ad[q]
+        r[q] = rq
+        zq = rq * inv_diag[q]
+        z[q] = zq
+        rr += rq * rq
+        rz += rq * zq
+    return rr, rz
+
+
+@njit(cache=True, parallel=True)
+def _cg_direction(d, z, beta):
+    """d = z + β d (flat)."""
+    for q in prange(d.size):
+        d[q] = z[q] + beta * d[q]
+
+
+@njit(cache=True, parallel=True)
+def _dot(a, b):
+    acc = 0.0
+    for q in prange(a.size):
+        acc += a[q] * b[q]
+    return acc
+
+
+_cg_advance_serial = njit(cache=True)(_cg_advance.py_func)
+_cg_direction_serial = njit(cache=True)(_cg_direction.py_func)
+_dot_serial = njit(cache=True)(_dot.py_func)
+
+
+def _flat(x: np.ndarray) -> np.ndarray:
+    """A flat view of a C-contiguous array (the CG kernels write through it)."""
+    if not x.flags.c_contiguous:
+        raise ValueError("viscous solve: the face arrays must be C-contiguous")
+    return x.reshape(-1)
+
+
 def _views(U, a):
     """The three components transposed to component a's frame (a, b, c)."""
     perm = FRAMES[a]
@@ -163,34 +207,42 @@ class ViscousSolve:
 
     def solve(self, rhs: tuple[np.ndarray, ...], U: tuple[np.ndarray, ...], tol: float = VISCOUS_TOL,
               max_iter: int = VISCOUS_MAX_ITER) -> float:
-        """Solve in place (U is the warm start); returns the relative residual reached."""
+        """Solve in place (U is the warm start); returns the relative residual reached. The vector updates
+        of each iteration run fused, one pass per component (numpy's separate temporaries cost as much as
+        the operator on a small box)."""
+        big = sum(x.size for x in U) >= PARALLEL_MIN_FACES
+        advance, direction, dot = (_cg_advance, _cg_direction, _dot) if big else \
+            (_cg_advance_serial, _cg_direction_serial, _dot_serial)
         AU = tuple(np.empty_like(x) for x in U)
         self.apply(U, AU)
-        r = [b - a for b, a in zip(rhs, AU)]
-        bnorm = np.sqrt(sum(float(np.vdot(b, b)) for b in rhs))
+        u = [_flat(x) for x in U]
+        r = [_flat(b) - _flat(a) for b, a in zip(rhs, AU)]
+        bnorm = np.sqrt(sum(dot(_flat(b), _flat(b)) for b in rhs))
         self.iterations = 0
         if bnorm == 0.0:
             for x in U:
                 x[:] = 0.0
             return 0.0
-        z = [ri * di for ri, di in zip(r, self.inv_diag)]
+        w = [_flat(x) for x in self.inv_diag]
+        z = [ri * wi for ri, wi in zip(r, w)]
         d = [zi.copy() for zi in z]
-        rz = sum(float(np.vdot(ri, zi)) for ri, zi in zip(r, z))
-        rel = np.sqrt(sum(float(np.vdot(ri, ri)) for ri in r)) / bnorm
+        rz = sum(dot(ri, zi) for ri, zi in zip(r, z))
+        rel = np.sqrt(sum(dot(ri, ri) for ri in r)) / bnorm
+        D = tuple(di.reshape(x.shape) for di, x in zip(d, U))
+        A = [_flat(x) for x in AU]
         while rel > tol and self.iterations < max_iter:
-            self.apply(tuple(d), AU)
-            alpha = rz / sum(float(np.vdot(di, ai)) for di, ai in zip(d, AU))
-            for Ua, ra, da, Aa in zip(U, r, d, AU):
-                Ua += alpha * da
-                ra -= alpha * Aa
+            self.apply(D, AU)
+            alpha = rz / sum(dot(di, ai) for di, ai in zip(d, A))
+            rr = rz_new = 0.0
+            for c in range(3):
+                a, b = advance(u[c], r[c], d[c], A[c], w[c], z[c], alpha)
+                rr += a
+                rz_new += b
             self.iterations += 1
-            rel = np.sqrt(sum(float(np.vdot(ri, ri)) for ri in r)) / bnorm
+            rel = np.sqrt(rr) / bnorm
             if rel <= tol:
                 break
-            z = [ri * di for ri, di in zip(r, self.inv_diag)]
-            rz_new = sum(float(np.vdot(ri, zi)) for ri, zi in zip(r, z))
-            for da, za in zip(d, z):
-                da *= rz_new / rz
-                da += za
+            for c in range(3):
+                direction(d[c], z[c], rz_new / rz)
             rz = rz_new
         return float(rel)
