@@ -18,8 +18,9 @@ def snakemake(*args, cwd=ROOT):
                           capture_output=True, text=True, cwd=cwd, env=env)
 
 
-def test_dry_run_default_and_paper_studies(tmp_path):
-    for study in ("config/studies/demo.yaml", "config/studies/paper_single_track.yaml"):
+def test_dry_run_of_every_shipped_study(tmp_path):
+    for study in ("config/studies/demo.yaml", "config/studies/paper_single_track.yaml",
+                  "config/studies/bare_plate_flow.yaml"):
         r = snakemake("-n", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
                       "--config", f"study={ROOT / study}")
         assert r.returncode == 0, r.stderr + r.stdout
