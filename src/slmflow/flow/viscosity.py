@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .multigrid import _direction, _direction_serial, _dot, _dot_serial
 from .projection import FRAMES
 
 #: Relative residual at which the viscous solve stops.
@@ -142,24 +143,7 @@ def _cg_advance(u, r, d, Ad, inv_diag, z, alpha):
     return rr, rz
 
 
-@njit(cache=True, parallel=True)
-def _cg_direction(d, z, beta):
-    """d = z + β d (flat)."""
-    for q in prange(d.size):
-        d[q] = z[q] + beta * d[q]
-
-
-@njit(cache=True, parallel=True)
-def _dot(a, b):
-    acc = 0.0
-    for q in prange(a.size):
-        acc += a[q] * b[q]
-    return acc
-
-
 _cg_advance_serial = njit(cache=True)(_cg_advance.py_func)
-_cg_direction_serial = njit(cache=True)(_cg_direction.py_func)
-_dot_serial = njit(cache=True)(_dot.py_func)
 
 
 def _flat(x: np.ndarray) -> np.ndarray:
@@ -211,8 +195,8 @@ class ViscousSolve:
         of each iteration run fused, one pass per component (numpy's separate temporaries cost as much as
         the operator on a small box)."""
         big = sum(x.size for x in U) >= PARALLEL_MIN_FACES
-        advance, direction, dot = (_cg_advance, _cg_direction, _dot) if big else \
-            (_cg_advance_serial, _cg_direction_serial, _dot_serial)
+        advance, direction, dot = (_cg_advance, _direction, _dot) if big else \
+            (_cg_advance_serial, _direction_serial, _dot_serial)
         AU = tuple(np.empty_like(x) for x in U)
         self.apply(U, AU)
         u = [_flat(x) for x in U]
