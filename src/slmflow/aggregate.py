@@ -11,7 +11,7 @@ from .study import load_study
 
 MELT_POOL_COLUMNS = ["case", "power_W", "distribution", "flow", "width_um", "depth_um", "length_um",
                      "width_depth_ratio", "height_change_um", "ripple_spacing_um", "ripple_amplitude_um", "peak_T_K",
-                     "energy_balance_error", "wall_s", "cells", "steps"]
+                     "energy_balance_error", "domain_bound", "wall_s", "cells", "steps"]
 
 
 def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd.DataFrame:

@@ -11,6 +11,10 @@ the start to one before the end), the mean height change against the plate, and 
 amplitude from the centre-line profile: the wavelength of the largest peak of the profile's periodogram
 (linear trend removed; the window-long mode k = 1 is not a ripple and is left out) and the rms of the
 detrended profile.
+
+Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
+DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end (spatter on the
+closed lid): the size is then the domain's, not the physics', and the row should not be read as a result.
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ from .laser import ScanPath
 
 #: Fraction of the last track after which the pool is taken as quasi-steady.
 QUASI_STEADY_FROM = 0.5
+#: A pool this many cells or less from the domain's width or length counts as bounded by the domain.
+DOMAIN_MARGIN_CELLS = 1
 
 
 def scene_of(ds: xr.Dataset) -> Scene:
@@ -61,9 +67,18 @@ def melt_metrics(ds: xr.Dataset) -> dict:
     out["flow"] = scene.physics.flow
     out["width_depth_ratio"] = out["width_um"] / out["depth_um"] if out["depth_um"] > 0 else float("nan")
     out.update(surface_metrics(ds, scene, path))
+    out["domain_bound"] = domain_bound(ds, scene, out["width_um"], out["length_um"])
     out["hatch_um"] = scene.scan.hatch_um
     out["tracks"] = scene.scan.tracks
     return out
+
+
+def domain_bound(ds: xr.Dataset, scene: Scene, width_um: float, length_um: float) -> bool:
+    """True when the pool reaches the domain's sides or its metal the lid (module docstring)."""
+    Lx, Ly, _ = scene.domain.size_um
+    margin = DOMAIN_MARGIN_CELLS * scene.domain.cell_um
+    lid = bool((ds["alpha1"].values[-1] >= 0.5).any())
+    return bool(width_um >= Ly - margin or length_um >= Lx - margin or lid)
 
 
 def surface_metrics(ds: xr.Dataset, scene: Scene, path: ScanPath) -> dict:

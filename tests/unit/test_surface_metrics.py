@@ -29,3 +29,19 @@ def test_ripple_spacing_amplitude_and_height_change(small_scene_dict):
     assert m["height_change_um"] == pytest.approx(rise * 1e6, abs=0.3)
     assert m["ripple_spacing_um"] == pytest.approx(spacing * 1e6, rel=0.1)
     assert m["ripple_amplitude_um"] == pytest.approx(amp / np.sqrt(2) * 1e6, rel=0.1)
+
+
+def test_domain_bound_flags_a_pool_at_the_sides_or_metal_at_the_lid(small_scene_dict):
+    """A pool as wide as the domain, or spatter left in the top cell layer, makes the row the domain's."""
+    from slmflow.metrics import domain_bound
+    sc = validate_scene(small_scene_dict)
+    Lx, Ly, _ = sc.domain.size_um
+    nz, ny, nx = sc.domain.shape
+    alpha = np.zeros((nz, ny, nx))
+    alpha[: int(sc.domain.substrate_um / sc.domain.cell_um)] = 1.0
+    ds = xr.Dataset({"alpha1": (("z", "y", "x"), alpha)})
+    assert not domain_bound(ds, sc, 0.5 * Ly, 0.5 * Lx)
+    assert domain_bound(ds, sc, Ly, 0.5 * Lx)
+    assert domain_bound(ds, sc, 0.5 * Ly, Lx - 0.5 * sc.domain.cell_um)
+    alpha[-1, 3, 4] = 0.7                                   # a splash on the lid
+    assert domain_bound(ds, sc, 0.5 * Ly, 0.5 * Lx)
