@@ -23,4 +23,9 @@ BLAS_THREADS_ENV = "SLMFLOW_BLAS_THREADS"
 # (10 µs alone), a 40 k-element Numba reduction 1.2–2.7 ms (25 µs), and the flow step on the benchmark's
 # 33 k-cell box 1.47 s (0.23 s with BLAS on one thread). The vectors slmflow hands to BLAS (dot products,
 # norms of one grid) gain nothing from its threads. Set at run time, so the import order does not matter.
-_threadpool_limits(limits=int(_os.environ.get(BLAS_THREADS_ENV, "1")), user_api="blas")
+_blas = _os.environ.get(BLAS_THREADS_ENV, "1")
+if not (_blas.isdigit() and int(_blas) >= 1):
+    import warnings as _warnings
+    _warnings.warn(f"{BLAS_THREADS_ENV}={_blas!r} is not a whole number ≥ 1; BLAS runs on 1 thread", stacklevel=2)
+    _blas = "1"
+_threadpool_limits(limits=int(_blas), user_api="blas")

@@ -13,7 +13,7 @@ amplitude from the centre-line profile: the wavelength of the largest peak of th
 detrended profile.
 
 Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
-DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end (spatter on the
+DOMAIN_MARGIN_CELLS of the domain's, or metal (α1 ≥ METAL_THRESHOLD, as in diagnostics.py) sits in the top layer of cells at the end (spatter on the
 closed lid): the size is then the domain's, not the physics', and the row should not be read as a result.
 """
 
@@ -26,6 +26,7 @@ import numpy as np
 import xarray as xr
 
 from .config import Scene, validate_scene
+from .diagnostics import METAL_THRESHOLD
 from .io.checkpoint import read_checkpoint
 from .laser import ScanPath
 
@@ -77,7 +78,7 @@ def domain_bound(ds: xr.Dataset, scene: Scene, width_um: float, length_um: float
     """True when the pool reaches the domain's sides or its metal the lid (module docstring)."""
     Lx, Ly, _ = scene.domain.size_um
     margin = DOMAIN_MARGIN_CELLS * scene.domain.cell_um
-    lid = bool((ds["alpha1"].values[-1] >= 0.5).any())
+    lid = bool((ds["alpha1"].values[-1] >= METAL_THRESHOLD).any())
     return bool(width_um >= Ly - margin or length_um >= Lx - margin or lid)
 
 

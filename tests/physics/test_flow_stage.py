@@ -129,16 +129,11 @@ def test_hard_case_falling_droplet_hits_a_molten_plate():
     assert drift <= 1e-10
 
 
-#: The demo's 200 W Gaussian track (10 µm cells, absorptivity 0.4), shortened to 400 µs.
-WIDENING_SCENE = {
-    "material": "Ti6Al4V",
-    "domain": {"size_um": [560, 300, 250], "cell_um": 10, "substrate_um": 200},
-    "laser": {"power_W": 200, "radius_um": 70, "distribution": "gaussian", "speed_m_per_s": 0.6,
-              "absorptivity": 0.4},
-    "scan": {"start_um": [100, 150], "length_um": 240},
-    "physics": {"evaporation": True, "radiation": True, "convection": True},
-    "numerics": {"t_end_us": 400, "checkpoint_every_us": 100},
-}
+#: The demo study's base scene (200 W Gaussian, 10 µm cells, absorptivity 0.4), its track shortened to 240 µm
+#: and the run to 400 µs.
+WIDENING_SHORTER = {"scan": {"length_um": 240}, "numerics": {"t_end_us": 400}}
+
+
 #: W/D with Marangoni flow over W/D by conduction alone that the test asks for (measured 3.24 / 2.44 = 1.33;
 #: the same flow without Marangoni stress gives 2.44, the conduction value, so 1.15 separates the two).
 MIN_WIDENING = 1.15
@@ -148,10 +143,14 @@ def test_marangoni_widens_the_pool(tmp_path):
     """Issue 3 §5: Ti-6Al-4V's dσ/dT < 0 drives the surface outward from the hot centre, so the flow pool is
     wider and shallower than the conduction pool of the same track. Recoil is off here: at this power the
     surface passes boiling and the recoil-driven depression deepens the pool (W/D 1.6 with it, README)."""
+    from slmflow.config import read_yaml
     from slmflow.metrics import melt_metrics
+    base = read_yaml(ROOT / "config" / "studies" / "demo.yaml")["base"]
+    for key, values in WIDENING_SHORTER.items():
+        base[key] = dict(base[key], **values)
     out = {}
     for name, physics in (("conduction", {}), ("flow", {"flow": True, "recoil": False})):
-        sc = dict(WIDENING_SCENE, physics=dict(WIDENING_SCENE["physics"], **physics))
+        sc = dict(base, physics=dict(base["physics"], **physics))
         out[name] = melt_metrics(read_checkpoint(run_melt(validate_scene(sc), tmp_path / f"{name}.nc", progress=False)))
     c, f = out["conduction"], out["flow"]
     print(f"W×D: conduction {c['width_um']:.0f}×{c['depth_um']:.0f} µm (W/D {c['width_depth_ratio']:.2f}), "

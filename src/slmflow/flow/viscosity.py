@@ -201,7 +201,7 @@ class ViscousSolve:
         self.apply(U, AU)
         u = [_flat(x) for x in U]
         r = [_flat(b) - _flat(a) for b, a in zip(rhs, AU)]
-        bnorm = np.sqrt(sum(dot(_flat(b), _flat(b)) for b in rhs))
+        bnorm = np.sqrt(sum(dot(b, b) for b in map(_flat, rhs)))
         self.iterations = 0
         if bnorm == 0.0:
             for x in U:
