@@ -3,7 +3,8 @@
 (a) Eagar–Tsai case (tests/physics/test_eagar_tsai.py) on a grid ladder: wall time vs relative error of
     melt-pool length, width and depth → benchmarks/out/speed_vs_error_thermal.csv and .png.
 (b) The thermal step on the paper's 180×100×55 grid: cell-updates/s, and the bandwidth it reaches
-    (bytes the conduction kernel must move per cell × cell-updates/s) as a ratio to a Numba triad timed
+    (bytes the conduction kernel must move per cell × cell-updates/s; it works in place, so these are the
+    bytes it moves) as a ratio to a Numba triad timed
     in alternating rounds with it (best of each). Absolute times drift on shared machines; ratios are
     what to compare.
 (c) DEM: particle-steps/s on the demo pack scene and on a 10 000-particle bed, with the share of time in
@@ -326,7 +327,7 @@ def thermal_step_speed() -> None:
     dt = m.stable_dt()
 
     def kernel_step():  # one genuine conduction step (no laser, no losses): the state moves on as in a run
-        m.T, _ = c.step(m.h, m.T, dt)
+        c.step(m.h, m.T, dt)
 
     kernel_step()
     hs = m.h.copy()

@@ -106,24 +106,24 @@ class MeltModel:
         h, T = self.h, self.T
         if self.fixed is not None:
             h_fixed = h.ravel()[self.fixed].copy()
+            T_fixed = T.ravel()[self.fixed].copy()
         P = self.laser.deposit(self.time, dt, self.alpha, T, h)
         self.last_power = P
         self.tally.absorbed += P * dt
         for name, Pl in self.losses.apply(T, h, dt).items():
             self.tally.lost[name] += Pl * dt
-        T_new, bad = self.conduction.step(h, T, dt)
+        bad = self.conduction.step(h, T, dt)
         if self.fixed is not None:
             hf = h.ravel()
             self.tally.boundary += float(np.sum(hf[self.fixed] - h_fixed)) * self.grid.cell_volume
             hf[self.fixed] = h_fixed
-            T_new.ravel()[self.fixed] = T.ravel()[self.fixed]
-            self.conduction.prepare(T_new, self.conduction.rate)
+            T.ravel()[self.fixed] = T_fixed
+            self.conduction.prepare(T, self.conduction.rate)
         if bad:
             raise NumericalError(
                 f"step {self.steps + 1} (t = {(self.time + dt) * 1e6:.4f} µs): temperature field T left the "
                 f"material table [{self.tables.T0:g}, {self.tables.T_max:g}] K or became non-finite in {bad} cells "
                 f"(dt = {dt:.3e} s, stable limit {self.stable_dt():.3e} s)")
-        self.T = T_new
         if self.flow is not None:
             if self.flow.box is None or self.steps == 0:
                 self.flow.find_box(self.alpha, self.T)

@@ -153,17 +153,25 @@ def _read_brackets(idx, ta, tb, al, au, bl, bu):
 
 
 @njit(parallel=True, **_KERNEL)
-def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k_out, blocks):
-    """One explicit conduction step of Eq. 11 on enthalpy, in place on h; T_out = T(h), k_out = k(T_out).
+def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
+    """One explicit conduction step of Eq. 11 on enthalpy, all in place: h += Δt·(Σ fluxes), then
+    T = T(h) and k = k(T) overwrite the old fields.
 
     Returns (rate, bad): rate = max_i Σ_f k_f/(C_i Δx²) for the k used here (the next step's limit);
-    bad = number of cells whose new temperature is not finite or off the property table.
+    bad = number of cells whose new temperature is not finite or off the property table (those keep
+    their old T and k).
 
     The domain is cut into `blocks` (the thread count) slabs of y rows, run in parallel; each slab walks its
     rows plane by plane and computes every face conductivity once: x faces per row, the y face above a row
     kept for the next row, the z face above a row kept for the same row of the next plane (walls are zero
     faces: adiabatic). Slabs in y, not z, give every thread the same mix of metal and gas planes. A face's
     flux enters its two cells with opposite signs, so the fluxes telescope.
+
+    In place, without a second T and k: the only old values a row needs after they are overwritten are
+    the row below's T (kept from the previous row) and the plane below's T (kept per row of the slab,
+    like the z faces); the conductivities of both are already in the kept faces. A slab's edge rows read
+    the neighbouring slab's rows, which are copied before the parallel walk. This saves the write-allocate
+    reads of two output arrays: 7 arrays of traffic per cell (read h, T, k, α'; write h, T, k) instead of 9.
 
     Then, per row, the stability rate from C(T_old), and the inversion of the tabulated h(T, α'): the new
     enthalpy (conduction here, plus the laser and losses applied before this kernel) is placed on the line
@@ -181,13 +189,29 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
     nblock = max(1, min(ny, blocks))
     rate_bits = np.zeros(nblock, np.int64)  # per-block results, reduced after the parallel loop
     bad = np.zeros(nblock, np.int64)
+    # the old T and k of each slab's edge neighbours: [block, 0] the row below y0, [block, 1] the row above
+    # y1 - 1 (unused at the domain's walls)
+    edge_T = np.zeros((nblock, 2, nz, nx))
+    edge_k = np.ones((nblock, 2, nz, nx))
+    for blk in prange(nblock):
+        y0 = blk * ny // nblock
+        y1 = (blk + 1) * ny // nblock
+        if y0 > 0:
+            edge_T[blk, 0] = T[:, y0 - 1]
+            edge_k[blk, 0] = k[:, y0 - 1]
+        if y1 < ny:
+            edge_T[blk, 1] = T[:, y1]
+            edge_k[blk, 1] = k[:, y1]
     for blk in prange(nblock):
         y0 = blk * ny // nblock
         y1 = (blk + 1) * ny // nblock
         gz = np.zeros((y1 - y0, nx))  # conductivity of the z face below each cell of the block's plane
+        Tz = np.zeros((y1 - y0, nx))  # old T of the plane below (read where gz is a wall only as 0·ΔT)
         gy = np.empty(nx)             # conductivity of the y face below each cell of the current row
+        Ty = np.empty(nx)             # old T of the row below
         gx = np.zeros(nx + 1)         # x faces of the row; gx[0] = gx[nx] = 0 are the walls
-        Tp = np.empty(nx + 2)         # the row's T with a copied ghost at each end
+        Tp = np.empty(nx + 2)         # the row's old T with a copied ghost at each end
+        kp = np.empty(nx)             # the row's old k
         s_row = np.empty(nx)
         s_bits = s_row.view(np.int64)  # positive doubles order as their bit patterns: an integer max vectorises
         idx = np.empty(nx, np.int64)
@@ -199,42 +223,49 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
         nbad = 0
         for z in range(nz):
             wzp = 1.0 if z < nz - 1 else 0.0
-            zm = max(z - 1, 0)
             zp = min(z + 1, nz - 1)
             if y0 > 0:
+                ke, Te = edge_k[blk, 0, z], edge_T[blk, 0, z]
                 for x in range(nx):
-                    gy[x] = _harmonic(k[z, y0 - 1, x], k[z, y0, x])
+                    gy[x] = _harmonic(ke[x], k[z, y0, x])
+                    Ty[x] = Te[x]
             else:
                 gy[:] = 0.0
+                Ty[:] = 0.0
             for y in range(y0, y1):
                 wyp = 1.0 if y < ny - 1 else 0.0
-                ym = max(y - 1, 0)
-                yp = min(y + 1, ny - 1)
                 Tr, kr, hr, ar = T[z, y], k[z, y], h[z, y], a[z, y]
-                Tym, Typ, kyp = T[z, ym], T[z, yp], k[z, yp]
-                Tzm, Tzp, kzp = T[zm, y], T[zp, y], k[zp, y]
-                To, ko, gzr = T_out[z, y], k_out[z, y], gz[y - y0]
+                if y == y1 - 1 and y1 < ny:
+                    Typ, kyp = edge_T[blk, 1, z], edge_k[blk, 1, z]
+                else:
+                    yp = min(y + 1, ny - 1)
+                    Typ, kyp = T[z, yp], k[z, yp]
+                Tzp, kzp = T[zp, y], k[zp, y]
+                gzr, Tzr = gz[y - y0], Tz[y - y0]
                 for x in range(nx - 1):
                     gx[x + 1] = _harmonic(kr[x], kr[x + 1])
                 Tp[0] = Tr[0]
                 Tp[nx + 1] = Tr[nx - 1]
                 for x in range(nx):
                     Tp[x + 1] = Tr[x]
+                    kp[x] = kr[x]
                 for x in range(nx):
                     Ti = Tp[x + 1]
-                    ki = kr[x]
+                    ki = kp[x]
                     f1 = gx[x]
                     f2 = gx[x + 1]
                     f3 = gy[x]
                     f4 = wyp * _harmonic(ki, kyp[x])
                     f5 = gzr[x]
                     f6 = wzp * _harmonic(ki, kzp[x])
-                    q = (f1 * (Tp[x] - Ti) + f2 * (Tp[x + 2] - Ti) + f3 * (Tym[x] - Ti) + f4 * (Typ[x] - Ti)
-                         + f5 * (Tzm[x] - Ti) + f6 * (Tzp[x] - Ti))
+                    q = (f1 * (Tp[x] - Ti) + f2 * (Tp[x + 2] - Ti) + f3 * (Ty[x] - Ti) + f4 * (Typ[x] - Ti)
+                         + f5 * (Tzr[x] - Ti) + f6 * (Tzp[x] - Ti))
                     s_row[x] = f1 + f2 + f3 + f4 + f5 + f6
                     hr[x] += c * q
                     gy[x] = f4
                     gzr[x] = f6
+                    Ty[x] = Ti
+                    Tzr[x] = Ti
                 metal = 0.0
                 for x in range(nx):
                     metal += ar[x]
@@ -243,17 +274,17 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                         Tn = T0 + hr[x] / c2
                         s_row[x] = s_row[x] / c2
                         slow[x] = 0 if (Tn >= T0) & (Tn <= T_top) else 1
-                        To[x] = Tn
-                        ko[x] = k2
+                        Tr[x] = Tn
+                        kr[x] = k2
                 else:
                     for x in range(nx):
-                        idx[x] = min(max(int((Tr[x] - T0) * inv_dT), 0), n - 2)
+                        idx[x] = min(max(int((Tp[x + 1] - T0) * inv_dT), 0), n - 2)
                     _read_brackets(idx, h1, c1, hl, hu, cl, cu)
                     for x in range(nx):  # the rate from C(T_old); the new bracket by the old bracket's line
                         ak = ar[x]
                         b = 1.0 - ak
                         i = idx[x]
-                        fr = (Tr[x] - T0) * inv_dT - i
+                        fr = (Tp[x + 1] - T0) * inv_dT - i
                         s_row[x] = s_row[x] / (ak * (cl[x] + fr * (cu[x] - cl[x])) + b * c2)
                         lo = ak * hl[x] + b * c2 * (i * dT)
                         hi = ak * hu[x] + b * c2 * ((i + 1) * dT)
@@ -270,8 +301,8 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                         hi = ak * hu[x] + b * c2 * ((i + 1) * dT)
                         t = (hr[x] - lo) / (hi - lo)
                         slow[x] = 0 if (t >= 0.0) & (t <= 1.0) else 1
-                        To[x] = T0 + dT * (i + t)
-                        ko[x] = ak * (kl[x] + t * (ku[x] - kl[x])) + b * k2
+                        Tr[x] = T0 + dT * (i + t)
+                        kr[x] = ak * (kl[x] + t * (ku[x] - kl[x])) + b * k2
                 nslow = 0
                 for x in range(nx):
                     rb = max(rb, s_bits[x])
@@ -279,17 +310,17 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, T_out, k
                 if nslow > 0:  # left the table bracket (or not finite): walk the table
                     for x in range(nx):
                         if slow[x]:
-                            Tn = invert_enthalpy(hr[x], ar[x], Tr[x], h1, c2, T0, dT)
+                            Tn = invert_enthalpy(hr[x], ar[x], Tp[x + 1], h1, c2, T0, dT)
                             if not math.isfinite(Tn):
                                 nbad += 1
-                                To[x] = Tr[x]
-                                ko[x] = kr[x]
+                                Tr[x] = Tp[x + 1]
+                                kr[x] = kp[x]
                                 continue
-                            To[x] = Tn
+                            Tr[x] = Tn
                             ak = ar[x]
                             xi = (Tn - T0) * inv_dT
                             i = min(max(int(xi), 0), n - 2)
-                            ko[x] = ak * (k1[i] + (xi - i) * (k1[i + 1] - k1[i])) + (1.0 - ak) * k2
+                            kr[x] = ak * (k1[i] + (xi - i) * (k1[i + 1] - k1[i])) + (1.0 - ak) * k2
         rate_bits[blk] = rb
         bad[blk] = nbad
     return rate_bits.view(np.float64).max() * inv_dx2, bad.sum()
@@ -316,8 +347,6 @@ class Conduction:
         self.inv_dx2 = 1.0 / dx ** 2
         self.alpha = alpha
         self.k = np.empty_like(alpha)
-        self._T2 = np.empty_like(alpha)
-        self._k2 = np.empty_like(alpha)
         self.rate = math.nan
 
     def enthalpy(self, T: np.ndarray) -> np.ndarray:
@@ -339,15 +368,11 @@ class Conduction:
         """This term's stable time step [s] (before the cfl factor)."""
         return 1.0 / self.rate if self.rate > 0 else math.inf
 
-    def step(self, h: np.ndarray, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
-        """Advance h in place by dt; returns (new T array, number of cells off the property table).
-
-        The returned array replaces T (the old one becomes this object's scratch buffer)."""
+    def step(self, h: np.ndarray, T: np.ndarray, dt: float) -> int:
+        """Advance h, T and the conductivities in place by dt; returns the number of cells off the property
+        table (they keep their old T)."""
         tb = self.tb
         rate, bad = conduct_update(h, T, self.k, self.alpha, dt, self.inv_dx2, tb.h1, tb.c1, tb.k1,
-                                   tb.rho_c2, tb.k2, tb.T0, tb.dT, self._T2, self._k2, get_num_threads())
+                                   tb.rho_c2, tb.k2, tb.T0, tb.dT, get_num_threads())
         self.rate = rate
-        T_new = self._T2
-        self._T2 = T
-        self.k, self._k2 = self._k2, self.k
-        return T_new, int(bad)
+        return int(bad)

@@ -35,7 +35,7 @@ def test_neumann_front_within_1_percent():
     t, cfl = 0.0, 0.9
     while t < T_END * (1 - 1e-12):
         dt = min(cfl * cond.max_dt(), T_END - t)
-        T, bad = cond.step(h, T, dt)
+        bad = cond.step(h, T, dt)
         assert bad == 0
         h[0], T[0] = h_wall, Tm + DT_WALL
         t += dt
