@@ -244,9 +244,12 @@ def speed_vs_error() -> None:
 
 
 #: The flow grid ladder: a 100 W Gaussian track (radius 40 µm, 1 m/s, absorptivity 0.5: the surface passes
-#: boiling, so recoil acts) on a 240×200×120 µm plate, with melt-pool flow, at these cells [µm]; the last
+#: boiling, so recoil acts) on a 240×200 µm plate, with melt-pool flow, at these cells [µm]; the last
 #: is the reference. Pool sizes are averaged over the samples after FLOW_LADDER_SETTLED_US.
 FLOW_LADDER_CELLS_UM = (8.0, 5.0, 4.0)
+#: Domain height [µm]: 80 µm of gas over the 80 µm plate (with 40 µm, recoil threw metal onto the lid at
+#: 5 and 4 µm: 25 and 176 cells of the top layer).
+FLOW_LADDER_HEIGHT_UM = 160.0
 FLOW_LADDER_T_END_US = 120.0
 FLOW_LADDER_SETTLED_US = 80.0
 
@@ -259,7 +262,7 @@ def flow_grid_ladder() -> None:
     from slmflow.config import validate_scene
     from slmflow.io.checkpoint import read_checkpoint
     from slmflow.stages.melt import run_melt
-    base = {"material": "Ti6Al4V", "domain": {"size_um": [240, 200, 120], "substrate_um": 80},
+    base = {"material": "Ti6Al4V", "domain": {"size_um": [240, 200, FLOW_LADDER_HEIGHT_UM], "substrate_um": 80},
             "laser": {"power_W": 100, "radius_um": 40, "distribution": "gaussian", "speed_m_per_s": 1.0,
                       "absorptivity": 0.5},
             "scan": {"start_um": [60, 100], "length_um": 160}, "physics": {"flow": True},
@@ -274,14 +277,16 @@ def flow_grid_ladder() -> None:
             row = {"cell_um": dx, "cells": int(a["cells"]), "steps": int(a["steps"]), "flow_steps": int(a["flow_steps"]),
                    "wall_s": float(a["wall_time_s"]), "peak_T_K": float(ds["peak_T"].values[late].mean()),
                    "max_speed_m_per_s": float(ds["max_speed"].values[late].max()),
-                   "energy_balance_error": float(np.abs(ds["balance_error"].values).max())}
+                   "energy_balance_error": float(np.abs(ds["balance_error"].values).max()),
+                   "metal_cells_at_lid": int((ds["alpha1"].values[-1] >= 0.5).sum())}
             for name in ("width", "depth", "length"):
                 row[f"{name}_um"] = float(ds[f"pool_{name}"].values[late].mean() * 1e6)
             rows.append(row)
             print(f"  {dx:g} µm: {row['cells']} cells, {row['steps']} steps ({row['flow_steps']} with flow), "
                   f"{row['wall_s']:.0f} s; pool W×D×L {row['width_um']:.1f}×{row['depth_um']:.1f}×{row['length_um']:.1f} µm, "
                   f"peak T {row['peak_T_K']:.0f} K, max |u| {row['max_speed_m_per_s']:.1f} m/s, "
-                  f"energy closure {row['energy_balance_error']:.1e}", flush=True)
+                  f"energy closure {row['energy_balance_error']:.1e}, metal cells at the lid {row['metal_cells_at_lid']}",
+                  flush=True)
     df = pd.DataFrame(rows)
     ref = df.iloc[-1]
     for name in ("width", "depth", "length", "peak_T"):

@@ -5,6 +5,16 @@ ends are located between cell centres by linear interpolation of T − T_l (at t
 ends, when it ends before T falls below T_l). The pool's length (x), width (y) are the largest such
 extents; its depth is the distance from the bed top to the deepest crossing along z.
 
+With melt-pool flow the molten metal is not one tidy region, and two parts of it are left out of the size,
+because neither converges with the grid (they made the flow ladder's width grow with each refinement,
+94/114/143 µm at 8/5/4 µm cells):
+- molten metal off the pool: the pool is the largest face-connected region of molten metal
+  (scipy.ndimage.label); spatter in flight, droplets landed beside the track and metal stuck under the
+  lid are not part of it;
+- metal above the bed top (the rim the flow piles up beside the pool, splash sheets): length and width
+  are those of the pool at the bed top, from the layers at or below it. Without flow the surface is the
+  flat bed top and nothing changes.
+
 Cell centres of the top metal layer lie Δx/2 below the surface, where a conduction pool is already
 shorter and narrower than at the surface (2 % in length at Δx = R0/8 for the Eagar–Tsai case). The
 surface length and width are therefore extrapolated linearly from the top two metal layers to the bed
@@ -16,6 +26,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from scipy import ndimage
 
 METAL_THRESHOLD = 0.5
 
@@ -45,10 +56,12 @@ def _ends(F: np.ndarray, axis: int, coord: np.ndarray, dx: float):
 def melt_pool_size(T: np.ndarray, alpha: np.ndarray, dx: float, T_liquidus: float, bed_top: float) -> tuple[float, float, float]:
     """(length, width, depth) [m] of the region at or above T_liquidus; zeros when nothing is molten."""
     metal = alpha >= METAL_THRESHOLD
-    if not np.any(metal & (T >= T_liquidus)):
+    molten = metal & (T >= T_liquidus)
+    if not np.any(molten):
         return 0.0, 0.0, 0.0
-    # outside the metal F = -inf: the melt ends at the metal's face, not by interpolation into the gas
-    F = np.where(metal, T - T_liquidus, -np.inf)
+    # outside the metal F = -inf: the melt ends at the metal's face, not by interpolation into the gas;
+    # molten metal off the pool is left out the same way (it is never face-adjacent to the pool)
+    F = np.where(metal & (_pool(molten) | ~molten), T - T_liquidus, -np.inf)
     nz, ny, nx = T.shape
     xc, yc, zc = ((np.arange(n) + 0.5) * dx for n in (nx, ny, nz))
     kt = int(np.floor(bed_top / dx - 0.5))  # top metal layer: centre just below the bed top
@@ -63,9 +76,19 @@ def melt_pool_size(T: np.ndarray, alpha: np.ndarray, dx: float, T_liquidus: floa
     return float(length), float(width), float(max(depth, 0.0))
 
 
+def _pool(molten: np.ndarray) -> np.ndarray:
+    """The largest face-connected molten region."""
+    labels, n = ndimage.label(molten)
+    if n <= 1:
+        return molten
+    return labels == 1 + int(np.argmax(np.bincount(labels.ravel())[1:]))
+
+
 def _surface_max(per_layer: np.ndarray, kt: int, frac: float) -> float:
-    """Largest extent over the layers, or the top two layers' value extrapolated to the surface."""
-    best = float(np.nanmax(per_layer))
+    """Largest extent over the layers at or below the bed top (kt and under), or the top two layers' value
+    extrapolated to the bed top."""
+    below = per_layer[:kt + 1] if kt >= 0 else per_layer[:0]
+    best = float(np.nanmax(below)) if np.isfinite(below).any() else 0.0
     if 1 <= kt < per_layer.size and np.isfinite(per_layer[kt]) and np.isfinite(per_layer[kt - 1]):
         best = max(best, float(per_layer[kt] + frac * (per_layer[kt] - per_layer[kt - 1])))
     return best
