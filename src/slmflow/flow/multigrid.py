@@ -33,74 +33,127 @@ COARSEST_CELLS = 64
 SMOOTH_SWEEPS = 2
 
 
-# The cell updates are written out in each kernel, not called as helpers: a helper that takes arrays costs
-# ~90 ns a call in a serial loop (array reference counting), 40× the stencil itself (measured).
+# The cell updates are written out in each kernel, or in helpers inlined into it (inline="always"): a helper
+# that is called and takes arrays costs ~90 ns a call in a serial loop (array reference counting), 40× the
+# stencil itself (measured).
+
+@njit(cache=True, inline="always")
+def _a_cell(p, gx, gy, gz, i, j, k):
+    """(A p) of one cell with bounds tests."""
+    nx, ny, nz = p.shape
+    d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
+    s = -d * p[i, j, k]
+    if i > 0:
+        s += gx[i, j, k] * p[i - 1, j, k]
+    if i < nx - 1:
+        s += gx[i + 1, j, k] * p[i + 1, j, k]
+    if j > 0:
+        s += gy[i, j, k] * p[i, j - 1, k]
+    if j < ny - 1:
+        s += gy[i, j + 1, k] * p[i, j + 1, k]
+    if k > 0:
+        s += gz[i, j, k] * p[i, j, k - 1]
+    if k < nz - 1:
+        s += gz[i, j, k + 1] * p[i, j, k + 1]
+    return s
+
 
 @njit(cache=True, parallel=True)
-def apply_operator(p, gx, gy, gz, out):
-    """out = A p (volume-integrated ∇·β∇p; boundary faces act on the cell alone)."""
+def _operator(p, gx, gy, gz, b, out, residual):
+    """out = A p, or out = b − A p when residual (b is not read otherwise). A row's inner cells run
+    without bounds tests, in the same order of operations as the tested update (so the loop vectorises
+    and the result is the same to the bit); its two end cells and the outer rows take the tested one."""
     nx, ny, nz = p.shape
     for i in prange(nx):
         for j in range(ny):
-            for k in range(nz):
-                d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
-                s = -d * p[i, j, k]
-                if i > 0:
-                    s += gx[i, j, k] * p[i - 1, j, k]
-                if i < nx - 1:
-                    s += gx[i + 1, j, k] * p[i + 1, j, k]
-                if j > 0:
-                    s += gy[i, j, k] * p[i, j - 1, k]
-                if j < ny - 1:
-                    s += gy[i, j + 1, k] * p[i, j + 1, k]
-                if k > 0:
-                    s += gz[i, j, k] * p[i, j, k - 1]
-                if k < nz - 1:
-                    s += gz[i, j, k + 1] * p[i, j, k + 1]
-                out[i, j, k] = s
+            if 0 < i < nx - 1 and 0 < j < ny - 1 and nz > 2:
+                for k in range(1, nz - 1):
+                    d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
+                    s = (-d * p[i, j, k] + gx[i, j, k] * p[i - 1, j, k] + gx[i + 1, j, k] * p[i + 1, j, k]
+                         + gy[i, j, k] * p[i, j - 1, k] + gy[i, j + 1, k] * p[i, j + 1, k]
+                         + gz[i, j, k] * p[i, j, k - 1] + gz[i, j, k + 1] * p[i, j, k + 1])
+                    out[i, j, k] = b[i, j, k] - s if residual else s
+                for k in (0, nz - 1):
+                    s = _a_cell(p, gx, gy, gz, i, j, k)
+                    out[i, j, k] = b[i, j, k] - s if residual else s
+            else:
+                for k in range(nz):
+                    s = _a_cell(p, gx, gy, gz, i, j, k)
+                    out[i, j, k] = b[i, j, k] - s if residual else s
+
+
+def apply_operator(p, gx, gy, gz, out):
+    """out = A p (volume-integrated ∇·β∇p; boundary faces act on the cell alone)."""
+    _operator(p, gx, gy, gz, p, out, False)
 
 
 #: Fast-math flags of the smoother (no reassociation: the sweep order is part of the preconditioner).
 _RBGS_FAST = {"contract", "arcp", "nsz"}
 
 
+@njit(cache=True, inline="always", fastmath=_RBGS_FAST)
+def _gs_cell(p, b, gx, gy, gz, i, j, k):
+    """The Gauss–Seidel update of one cell with bounds tests (walls and the grid's edges)."""
+    nx, ny, nz = p.shape
+    gw = gx[i, j, k]
+    ge = gx[i + 1, j, k]
+    gs = gy[i, j, k]
+    gn = gy[i, j + 1, k]
+    gb = gz[i, j, k]
+    gt = gz[i, j, k + 1]
+    d = gw + ge + gs + gn + gb + gt
+    if d == 0.0:
+        return
+    s = 0.0
+    if i > 0:
+        s += gw * p[i - 1, j, k]
+    if i < nx - 1:
+        s += ge * p[i + 1, j, k]
+    if j > 0:
+        s += gs * p[i, j - 1, k]
+    if j < ny - 1:
+        s += gn * p[i, j + 1, k]
+    if k > 0:
+        s += gb * p[i, j, k - 1]
+    if k < nz - 1:
+        s += gt * p[i, j, k + 1]
+    p[i, j, k] = (s - b[i, j, k]) / d
+
+
 @njit(cache=True, parallel=True, fastmath=_RBGS_FAST)
 def _rbgs(p, b, gx, gy, gz, color):
-    """One colour of a red–black Gauss–Seidel sweep on A p = b (a cell with no face conductance is left):
-    the interior of a row without bounds tests, its ends and the outer rows with them."""
+    """One colour of a red–black Gauss–Seidel sweep on A p = b (a cell with no face conductance is left).
+
+    A cell of one colour reads only cells of the other, which this pass does not change, so an interior
+    row computes the update of all its inner cells in one contiguous loop, which vectorises, and then
+    stores every other one (a strided loop over the colour's cells alone does not vectorise). The row's
+    two end cells and the outer rows take the bounds-tested update."""
     nx, ny, nz = p.shape
     for i in prange(nx):
+        new = np.empty(nz)
         for j in range(ny):
             k0 = (i + j + color) % 2
-            inner = 0 < i < nx - 1 and 0 < j < ny - 1
-            for k in range(k0, nz, 2):
-                gw = gx[i, j, k]
-                ge = gx[i + 1, j, k]
-                gs = gy[i, j, k]
-                gn = gy[i, j + 1, k]
-                gb = gz[i, j, k]
-                gt = gz[i, j, k + 1]
-                d = gw + ge + gs + gn + gb + gt
-                if inner and 0 < k < nz - 1:
+            if 0 < i < nx - 1 and 0 < j < ny - 1 and nz > 2:
+                for k in range(1, nz - 1):
+                    gw = gx[i, j, k]
+                    ge = gx[i + 1, j, k]
+                    gs = gy[i, j, k]
+                    gn = gy[i, j + 1, k]
+                    gb = gz[i, j, k]
+                    gt = gz[i, j, k + 1]
+                    d = gw + ge + gs + gn + gb + gt
                     s = (gw * p[i - 1, j, k] + ge * p[i + 1, j, k] + gs * p[i, j - 1, k] + gn * p[i, j + 1, k]
                          + gb * p[i, j, k - 1] + gt * p[i, j, k + 1])
-                else:
-                    if d == 0.0:
-                        continue
-                    s = 0.0
-                    if i > 0:
-                        s += gw * p[i - 1, j, k]
-                    if i < nx - 1:
-                        s += ge * p[i + 1, j, k]
-                    if j > 0:
-                        s += gs * p[i, j - 1, k]
-                    if j < ny - 1:
-                        s += gn * p[i, j + 1, k]
-                    if k > 0:
-                        s += gb * p[i, j, k - 1]
-                    if k < nz - 1:
-                        s += gt * p[i, j, k + 1]
-                p[i, j, k] = (s - b[i, j, k]) / d
+                    new[k] = (s - b[i, j, k]) / d
+                for k in range(2 - k0, nz - 1, 2):
+                    p[i, j, k] = new[k]
+                if k0 == 0:
+                    _gs_cell(p, b, gx, gy, gz, i, j, 0)
+                if (nz - 1) % 2 == k0:
+                    _gs_cell(p, b, gx, gy, gz, i, j, nz - 1)
+            else:
+                for k in range(k0, nz, 2):
+                    _gs_cell(p, b, gx, gy, gz, i, j, k)
 
 
 @njit(cache=True, parallel=True)
@@ -172,7 +225,7 @@ def _prolong_add(ec, e):
 #: on a coarse level or a small active region (the flow step on a 33 k-cell box: 0.27 s with the
 #: threshold at 4096 cells, 0.09 s at 32768; bench (h)).
 PARALLEL_MIN_CELLS = 32768
-_apply_serial = njit(cache=True)(apply_operator.py_func)
+_operator_serial = njit(cache=True)(_operator.py_func)
 _rbgs_serial = njit(cache=True, fastmath=_RBGS_FAST)(_rbgs.py_func)
 _prolong_serial = njit(cache=True)(_prolong_add.py_func)
 
@@ -184,7 +237,13 @@ _direction_serial = njit(cache=True)(_direction.py_func)
 
 
 def _apply(p, g, out):
-    (apply_operator if p.size >= PARALLEL_MIN_CELLS else _apply_serial)(p, *g, out)
+    """out = A p."""
+    (_operator if p.size >= PARALLEL_MIN_CELLS else _operator_serial)(p, *g, p, out, False)
+
+
+def _residual(p, b, g, out):
+    """out = b − A p."""
+    (_operator if p.size >= PARALLEL_MIN_CELLS else _operator_serial)(p, *g, b, out, True)
 
 
 def _smooth(p, b, g, color):
@@ -296,8 +355,7 @@ class PressureSolver:
         for _ in range(SMOOTH_SWEEPS):
             _smooth(e, b, lev.g, 0)
             _smooth(e, b, lev.g, 1)
-        _apply(e, lev.g, lev.r)
-        lev.r[:] = b - lev.r
+        _residual(e, b, lev.g, lev.r)
         nxt = self.levels[level + 1]
         _restrict(lev.r, nxt.b)
         self._vcycle(level + 1, nxt.b, nxt.e)
