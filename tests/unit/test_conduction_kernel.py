@@ -13,7 +13,7 @@ from slmflow.materials import build_tables, load_material
 from slmflow.thermal import Conduction, conduct_update
 
 #: Relative tolerance on h, T, k against the NumPy reference: the kernel's fast-math reassociation and
-#: reciprocals change the last bits only (measured ≤ 1e-15 relative).
+#: reciprocals change the last bits only.
 RTOL = 1e-12
 
 
@@ -40,14 +40,27 @@ def _reference(h, T, k, a, dt, inv_dx2, tb):
     return h_new, T_new, k_new
 
 
+def _state(kind, rng, tb, shape):
+    """α' and T: 'mixed' cells across the latent range (some walk the table) with a plane of pure gas
+    (table-free rows); 'one bracket': pure metal whose rows each lie in one table bracket (the kernel's
+    scalar-bracket rows), one of them 20 K hotter, so that the rows beside it leave their bracket and
+    the others stay in it."""
+    if kind == "mixed":
+        a = np.where(rng.random(shape) < 0.7, 1.0, rng.random(shape))
+        a[-1] = 0.0
+        return a, rng.uniform(1500.0, 2200.0, shape)
+    bracket = np.full(shape, int((1500.0 - tb.T0) / tb.dT))  # solid, where k and C vary with T
+    bracket[3, 3] += 40                  # one hot row: its neighbour rows leave their bracket, the rest stay
+    return np.ones(shape), tb.T0 + tb.dT * (bracket + rng.uniform(0.3, 0.7, shape))
+
+
+@pytest.mark.parametrize("kind", ["mixed", "one bracket"])
 @pytest.mark.parametrize("blocks", [1, 3, 7])
-def test_in_place_kernel_matches_reference(blocks):
+def test_in_place_kernel_matches_reference(blocks, kind):
     rng = np.random.default_rng(4)
     tb = build_tables(load_material("Ti6Al4V"))
     shape = (6, 7, 9)  # nz, ny, nx: blocks = 7 gives every row its own slab
-    a = np.where(rng.random(shape) < 0.7, 1.0, rng.random(shape))
-    a[-1] = 0.0  # a plane of pure gas (the kernel's table-free rows)
-    T = rng.uniform(1500.0, 2200.0, shape)  # across the latent range, so some cells walk the table
+    a, T = _state(kind, rng, tb, shape)
     dx = 4e-6
     c = Conduction(tb, dx, a)
     c.prepare(T)
