@@ -152,18 +152,6 @@ def _read_brackets(idx, ta, tb, al, au, bl, bu):
         bl[x], bu[x] = tb[i], tb[i + 1]
 
 
-@njit(inline="always", **_KERNEL)
-def _one_bracket(Tp, nx, T0, inv_dT, n):
-    """Whether the row's old temperatures Tp[1 : nx + 1] all lie in one table bracket (a min/max, which
-    vectorises, then the two ends' brackets)."""
-    lo = Tp[1]
-    hi = Tp[1]
-    for x in range(1, nx + 1):
-        lo = min(lo, Tp[x])
-        hi = max(hi, Tp[x])
-    return min(max(int((lo - T0) * inv_dT), 0), n - 2) == min(max(int((hi - T0) * inv_dT), 0), n - 2)
-
-
 @njit(parallel=True, **_KERNEL)
 def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
     """One explicit conduction step of Eq. 11 on enthalpy, all in place: h += Δt·(Σ fluxes), then
@@ -288,39 +276,6 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
                         slow[x] = 0 if (Tn >= T0) & (Tn <= T_top) else 1
                         Tr[x] = Tn
                         kr[x] = k2
-                elif metal == nx and _one_bracket(Tp, nx, T0, inv_dT, n):
-                    # pure metal, every cell in one table bracket (most of the plate): the bracket's
-                    # slopes are scalars, so the two inversions multiply by a reciprocal
-                    i = min(max(int((Tp[1] - T0) * inv_dT), 0), n - 2)
-                    hl_i, hu_i, dc = h1[i], h1[i + 1], c1[i + 1] - c1[i]
-                    hmin = hr[0]
-                    hmax = hr[0]
-                    for x in range(nx):
-                        fr = (Tp[x + 1] - T0) * inv_dT - i
-                        s_row[x] = s_row[x] / (c1[i] + fr * dc)
-                        hmin = min(hmin, hr[x])
-                        hmax = max(hmax, hr[x])
-                    if (hmin >= hl_i) & (hmax <= hu_i):  # and the new enthalpies in the same bracket
-                        inv_dh, kl_i, dk = 1.0 / (hu_i - hl_i), k1[i], k1[i + 1] - k1[i]
-                        for x in range(nx):
-                            t = (hr[x] - hl_i) * inv_dh
-                            slow[x] = 0 if (t >= 0.0) & (t <= 1.0) else 1  # (a NaN is slow)
-                            Tr[x] = T0 + dT * (i + t)
-                            kr[x] = kl_i + t * dk
-                    else:
-                        inv_dh = 1.0 / (hu_i - hl_i)
-                        for x in range(nx):
-                            xe = i + (hr[x] - hl_i) * inv_dh
-                            xe = xe if xe >= 0.0 else 0.0  # (a NaN lands here too)
-                            xe = xe if xe <= top else top
-                            idx[x] = int(xe)
-                        _read_brackets(idx, h1, k1, hl, hu, kl, ku)
-                        for x in range(nx):
-                            j = idx[x]
-                            t = (hr[x] - hl[x]) / (hu[x] - hl[x])
-                            slow[x] = 0 if (t >= 0.0) & (t <= 1.0) else 1
-                            Tr[x] = T0 + dT * (j + t)
-                            kr[x] = kl[x] + t * (ku[x] - kl[x])
                 else:
                     for x in range(nx):
                         idx[x] = min(max(int((Tp[x + 1] - T0) * inv_dT), 0), n - 2)
