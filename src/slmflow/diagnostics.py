@@ -76,6 +76,12 @@ def melt_pool_size(T: np.ndarray, alpha: np.ndarray, dx: float, T_liquidus: floa
     return float(length), float(width), float(max(depth, 0.0))
 
 
+def metal_at_lid(alpha: np.ndarray) -> int:
+    """Number of cells of the domain's top layer that hold metal (α' ≥ ½): metal thrown onto the closed
+    lid, a sign the box is too low for the track (arrays are (z, y, x))."""
+    return int(np.count_nonzero(alpha[-1] >= METAL_THRESHOLD))
+
+
 def _pool(molten: np.ndarray) -> np.ndarray:
     """The largest face-connected molten region."""
     labels, n = ndimage.label(molten)

@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from .config import Scene, validate_scene
-from .diagnostics import METAL_THRESHOLD
+from .diagnostics import metal_at_lid
 from .io.checkpoint import read_checkpoint
 from .laser import ScanPath
 
@@ -78,7 +78,7 @@ def domain_bound(ds: xr.Dataset, scene: Scene, width_um: float, length_um: float
     """True when the pool reaches the domain's sides or its metal the lid (module docstring)."""
     Lx, Ly, _ = scene.domain.size_um
     margin = DOMAIN_MARGIN_CELLS * scene.domain.cell_um
-    lid = bool((ds["alpha1"].values[-1] >= METAL_THRESHOLD).any())
+    lid = metal_at_lid(ds["alpha1"].values) > 0
     return bool(width_um >= Ly - margin or length_um >= Lx - margin or lid)
 
 

@@ -74,3 +74,15 @@ def test_cli_melt_and_metrics(tmp_path, small_scene_dict):
     assert m["width_um"] > 0 and m["quasi_steady_samples"] > 0
     r = run_cli("melt", f, "--out", tmp_path / "m2.nc", "--in", tmp_path / "nonexistent.nc")
     assert r.returncode == 2 and "no such checkpoint" in r.stderr
+
+
+def test_metal_at_the_lid_is_warned_about(tmp_path, small_scene_dict, caplog, monkeypatch):
+    """The melt stage says when metal ends on the lid (the box is too low). A scene can't start with metal
+    there (the config keeps a gas layer above the bed), so the count, unit-tested in
+    tests/unit/test_melt_pool_size.py, is stubbed to 3 cells here."""
+    import slmflow.stages.melt as stage
+    small_scene_dict["numerics"]["t_end_us"] = 20
+    monkeypatch.setattr(stage, "metal_at_lid", lambda alpha: 3)
+    with caplog.at_level("WARNING", logger="slmflow"):
+        run_melt(validate_scene(small_scene_dict), tmp_path / "m.nc", progress=False)
+    assert any("lid in 3 cells" in r.getMessage() and "domain.size_um[2]" in r.getMessage() for r in caplog.records)

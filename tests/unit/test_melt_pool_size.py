@@ -5,7 +5,7 @@ length and width are those at the bed top, so a molten rim piled up on the plate
 import numpy as np
 import pytest
 
-from slmflow.diagnostics import melt_pool_size
+from slmflow.diagnostics import melt_pool_size, metal_at_lid
 
 DX = 5e-6
 T_LIQ = 1900.0
@@ -55,3 +55,11 @@ def test_a_molten_rim_above_the_bed_top_does_not_widen_the_pool():
     T2[20:22, j0:j1, 25:35] = T_LIQ + 300.0
     got = melt_pool_size(T2, a2, DX, T_LIQ, top)
     assert got == pytest.approx(ref, rel=1e-12)
+
+
+def test_metal_at_lid_counts_the_top_layer():
+    _, alpha, _ = _plate_with_pool(60e-6)
+    assert metal_at_lid(alpha) == 0
+    alpha[-1, 3:5, 7:10] = 0.8
+    alpha[-1, 10, 10] = 0.3            # less than half metal: not counted
+    assert metal_at_lid(alpha) == 6

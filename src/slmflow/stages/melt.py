@@ -22,7 +22,7 @@ import xarray as xr
 from tqdm import tqdm
 
 from ..config import US, Scene
-from ..diagnostics import melt_pool_size
+from ..diagnostics import melt_pool_size, metal_at_lid
 from ..errors import InputError
 from ..io.checkpoint import check_grid, global_attrs, grid_coords, read_checkpoint, write_checkpoint
 from ..melt_model import MeltModel, Tally
@@ -262,4 +262,8 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
     write_checkpoint(build_dataset(model, rec, wall, True, start_label), out)
     rst.unlink(missing_ok=True)
     log.info("wrote %s (%d steps, %.1f s wall)", out, model.steps, wall)
+    lid = metal_at_lid(model.alpha)
+    if lid:
+        log.warning("metal reached the domain's lid in %d cells of its top layer: the box is too low for this "
+                    "track (raise domain.size_um[2]); its pool size is marked domain_bound", lid)
     return out
