@@ -260,6 +260,7 @@ def flow_grid_ladder() -> None:
     import tempfile
     import pandas as pd
     from slmflow.config import validate_scene
+    from slmflow.diagnostics import metal_at_lid
     from slmflow.io.checkpoint import read_checkpoint
     from slmflow.stages.melt import run_melt
     base = {"material": "Ti6Al4V", "domain": {"size_um": [240, 200, FLOW_LADDER_HEIGHT_UM], "substrate_um": 80},
@@ -278,7 +279,7 @@ def flow_grid_ladder() -> None:
                    "wall_s": float(a["wall_time_s"]), "peak_T_K": float(ds["peak_T"].values[late].mean()),
                    "max_speed_m_per_s": float(ds["max_speed"].values[late].max()),
                    "energy_balance_error": float(np.abs(ds["balance_error"].values).max()),
-                   "metal_cells_at_lid": int((ds["alpha1"].values[-1] >= 0.5).sum())}
+                   "metal_cells_at_lid": metal_at_lid(ds["alpha1"].values)}
             for name in ("width", "depth", "length"):
                 row[f"{name}_um"] = float(ds[f"pool_{name}"].values[late].mean() * 1e6)
             rows.append(row)

@@ -13,8 +13,9 @@ amplitude from the centre-line profile: the wavelength of the largest peak of th
 detrended profile.
 
 Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
-DOMAIN_MARGIN_CELLS of the domain's, or metal (α1 ≥ METAL_THRESHOLD, as in diagnostics.py) sits in the top layer of cells at the end (spatter on the
-closed lid): the size is then the domain's, not the physics', and the row should not be read as a result.
+DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end
+(diagnostics.metal_at_lid: spatter on the closed lid): the size is then the domain's, not the physics',
+and the row should not be read as a result.
 """
 
 from __future__ import annotations
