@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..jit import serial_copy
 from .projection import FRAMES
 
 
@@ -109,8 +110,8 @@ def _cross_sweep(u, u0, rho, M, D):
 #: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
 PARALLEL_MIN_FACES = 32768
 
-_own_sweep_serial = njit(cache=True)(_own_sweep.py_func)
-_cross_sweep_serial = njit(cache=True)(_cross_sweep.py_func)
+_own_sweep_serial = serial_copy(_own_sweep)
+_cross_sweep_serial = serial_copy(_cross_sweep)
 
 
 def _frame(a: int, d: int) -> tuple[int, int, int]:

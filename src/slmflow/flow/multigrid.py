@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
+from ..jit import serial_copy
+
 #: Grids with at most this many cells are solved directly.
 COARSEST_CELLS = 64
 #: Red–black Gauss–Seidel sweeps before and after each coarse correction.
@@ -225,15 +227,15 @@ def _prolong_add(ec, e):
 #: on a coarse level or a small active region (the flow step on a 33 k-cell box: 0.27 s with the
 #: threshold at 4096 cells, 0.09 s at 32768; bench (h)).
 PARALLEL_MIN_CELLS = 32768
-_operator_serial = njit(cache=True)(_operator.py_func)
-_rbgs_serial = njit(cache=True, fastmath=_RBGS_FAST)(_rbgs.py_func)
-_prolong_serial = njit(cache=True)(_prolong_add.py_func)
+_operator_serial = serial_copy(_operator)
+_rbgs_serial = serial_copy(_rbgs)
+_prolong_serial = serial_copy(_prolong_add)
 
 
-_dot_serial = njit(cache=True)(_dot.py_func)
-_mean_after_serial = njit(cache=True)(_mean_after.py_func)
-_cg_update_serial = njit(cache=True)(_cg_update.py_func)
-_direction_serial = njit(cache=True)(_direction.py_func)
+_dot_serial = serial_copy(_dot)
+_mean_after_serial = serial_copy(_mean_after)
+_cg_update_serial = serial_copy(_cg_update)
+_direction_serial = serial_copy(_direction)
 
 
 def _apply(p, g, out):

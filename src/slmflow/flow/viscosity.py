@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from ..jit import serial_copy
 from .multigrid import _direction, _direction_serial, _dot, _dot_serial
 from .projection import FRAMES
 
@@ -122,8 +123,8 @@ def stress_diagonal(mu, Eab, Eac, diag, inv_h2, out):
 
 #: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
 PARALLEL_MIN_FACES = 32768
-_stress_apply_serial = njit(cache=True)(stress_apply.py_func)
-_stress_diagonal_serial = njit(cache=True)(stress_diagonal.py_func)
+_stress_apply_serial = serial_copy(stress_apply)
+_stress_diagonal_serial = serial_copy(stress_diagonal)
 
 
 @njit(cache=True, parallel=True)
@@ -143,7 +144,7 @@ def _cg_advance(u, r, d, Ad, inv_diag, z, alpha):
     return rr, rz
 
 
-_cg_advance_serial = njit(cache=True)(_cg_advance.py_func)
+_cg_advance_serial = serial_copy(_cg_advance)
 
 
 def _flat(x: np.ndarray) -> np.ndarray:
