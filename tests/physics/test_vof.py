@@ -5,7 +5,7 @@ round-off and fractions bounded."""
 import numpy as np
 import pytest
 
-from slmflow.flow.plic import mycs_normal, plane_alpha, plane_volume, volume_fraction_of
+from slmflow.flow.plic import _alpha_half, _volume_half, mycs_normal, plane_alpha, plane_volume, volume_fraction_of
 from slmflow.flow import vof_cases
 from slmflow.flow.vof import MAX_SWEEP_COURANT, VOFAdvection
 
@@ -25,6 +25,33 @@ def test_plane_volume_matches_hand_worked_cases_and_inverts():
         a = plane_alpha(*m, f)
         assert plane_volume(*m, a) == pytest.approx(f, abs=1e-13)
         assert plane_volume(*m, a) + plane_volume(*(-m), -a) == pytest.approx(1.0, abs=1e-13)
+
+
+#: Two ulps of 1: the round-off of a fraction 1 − f.
+ROUNDOFF_OF_ONE = 4.5e-16
+
+
+def test_the_volume_inverse_is_exact_on_every_piece():
+    """_alpha_half inverts the volume formula to round-off on each of its pieces (corner, quadratic, cubic,
+    linear), for 2-D (m1 = 0) and axis-aligned planes, equal components and fractions down to 1e-12; and
+    plane_alpha keeps the volume of tiny fractions to 1e-8 of itself, and of 1 − f to the round-off of 1
+    (the Newton from α = f alone, stopping at an absolute 1e-15, left 1e-3 of a 1e-12 fraction)."""
+    rng = np.random.default_rng(3)
+    for case in range(2000):
+        m = np.sort(np.abs(rng.normal(size=3)))
+        if case % 4 == 0:
+            m[0] = 0.0
+        elif case % 4 == 1:
+            m[:2] = 0.0
+        elif case % 4 == 2:
+            m[1] = m[2]
+        m /= m.sum()
+        v = rng.uniform(0.0, 0.5) if case % 5 else 10.0 ** rng.uniform(-12, -1)
+        assert abs(_volume_half(*m, _alpha_half(*m, v)) - v) <= 1e-13 * max(v, 1e-3)
+        n = rng.normal(size=3) * np.where(rng.random(3) < 0.2, 0.0, 1.0) + np.array([0.0, 0.0, 1e-3])
+        f = 10.0 ** rng.uniform(-12, -1)
+        for ff in (f, 1.0 - f):
+            assert abs(plane_volume(*n, plane_alpha(*n, ff)) - ff) <= 1e-8 * f + ROUNDOFF_OF_ONE
 
 
 def test_mycs_normal_of_a_plane_is_exact():

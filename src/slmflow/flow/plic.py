@@ -25,6 +25,8 @@ ALPHA_BRACKET_TOL = 1e-16
 #: ... within this many iterations; the derivative dV/dα is a central difference over this step (× |m|₁).
 ALPHA_MAX_ITER = 100
 ALPHA_DIFF_STEP = 1e-7
+#: Newton iterations on a cubic piece of the volume's inverse (3–5 from the linear start; the cap is a guard).
+CUBIC_MAX_ITER = 40
 
 
 @njit(cache=True, inline="always")
@@ -77,11 +79,76 @@ def plane_volume(mx, my, mz, alpha):
 
 
 @njit(cache=True)
+def _alpha_half(m1, m2, m3, v):
+    """The inverse of _volume_half: the a with _volume_half(m1, m2, m3, a) = v, 0 ≤ v ≤ 1/2 (Scardovelli &
+    Zaleski 2000). The volume is a³/(6 m1 m2 m3) up to the first corner (a = m1), quadratic in a up to the
+    second (a = m2) and linear past the third when m3 ≥ m1 + m2: there a is a root in closed form. Between,
+    it is a cubic in a, solved by Newton from the linear interpolation of its piece's end volumes, kept in
+    the piece (bisection otherwise), to round-off."""
+    m12 = m1 + m2
+    v1 = m1 * m1 / (6.0 * m2 * m3) if m1 > 0.0 else 0.0
+    v2 = v1 + (m2 - m1) / (2.0 * m3)
+    if v < v1:
+        return (6.0 * m1 * m2 * m3 * v) ** (1.0 / 3.0)
+    if v < v2:
+        return 0.5 * (m1 + math.sqrt(max(8.0 * m2 * m3 * v - m1 * m1 / 3.0, 0.0)))
+    p6 = 6.0 * m1 * m2 * m3
+    corner = False                          # the piece past a = m3 (the plane cuts all three far edges)
+    if m3 >= m12:
+        v3 = m12 / (2.0 * m3)
+        if v >= v3:
+            return m3 * v + 0.5 * m12
+        lo, hi = m2, m12
+    else:
+        v3 = (m3 * m3 * (3.0 * m12 - m3) + m1 * m1 * (m1 - 3.0 * m3) + m2 * m2 * (m2 - 3.0 * m3)) / p6
+        if v < v3:
+            lo, hi = m2, m3
+        else:
+            lo, hi, v2, v3, corner = m3, 0.5, v3, 0.5, True
+    a = lo + (v - v2) / (v3 - v2) * (hi - lo) if v3 > v2 else lo
+    # 6 m1 m2 m3 (V(a) − v) = g(a): a²(3 m12 − a) or a²(3 − 2a), − 3 Σ mi² a + Σ mi³ − 6 m1 m2 m3 v
+    q = m1 * m1 * m1 + m2 * m2 * m2 - p6 * v
+    s2 = m1 * m1 + m2 * m2
+    if corner:
+        q += m3 * m3 * m3
+        s2 += m3 * m3
+    for _ in range(CUBIC_MAX_ITER):
+        if corner:
+            g = a * a * (3.0 - 2.0 * a) - 3.0 * s2 * a + q
+            dg = 6.0 * a * (1.0 - a) - 3.0 * s2
+        else:
+            g = a * a * (3.0 * m12 - a) - 3.0 * s2 * a + q
+            dg = 3.0 * a * (2.0 * m12 - a) - 3.0 * s2
+        if g > 0.0:
+            hi = a
+        else:
+            lo = a
+        an = a - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not (lo <= an <= hi):
+            an = 0.5 * (lo + hi)
+        if an == a:
+            break
+        a = an
+    return a
+
+
+@njit(cache=True)
 def plane_alpha(mx, my, mz, f):
-    """The α with plane_volume(m, α) = f for 0 < f < 1 (safeguarded Newton on the monotone volume)."""
+    """The α with plane_volume(m, α) = f for 0 < f < 1: the inverse of the volume formula (_alpha_half),
+    then a safeguarded Newton on the monotone volume itself, which stops at once where that is exact to
+    ALPHA_VOLUME_TOL (nearly always) and otherwise polishes it. Started from the linear guess α = f
+    instead, the Newton ran 36 iterations on average over a melt pool's cut cells, a third of them to the
+    ALPHA_MAX_ITER cap where round-off kept the volume off by more than the tolerance."""
     lo = min(mx, 0.0) + min(my, 0.0) + min(mz, 0.0)
     hi = max(mx, 0.0) + max(my, 0.0) + max(mz, 0.0)
-    a = lo + f * (hi - lo)
+    s = hi - lo
+    m1, m2, m3 = _sorted3(abs(mx) / s, abs(my) / s, abs(mz) / s)
+    if m1 < TINY:
+        m1 = 0.0
+    if m2 < TINY:
+        m2 = 0.0
+    ah = _alpha_half(m1, m2, m3, min(f, 1.0 - f))
+    a = min(max(lo + s * (ah if f <= 0.5 else 1.0 - ah), lo), hi)
     for _ in range(ALPHA_MAX_ITER):
         v = plane_volume(mx, my, mz, a) - f
         if abs(v) < ALPHA_VOLUME_TOL:
@@ -91,12 +158,12 @@ def plane_alpha(mx, my, mz, f):
         else:
             lo = a
         # Newton with dV/dα from a central difference, kept inside the bracket (else bisection)
-        h = ALPHA_DIFF_STEP * (abs(mx) + abs(my) + abs(mz))
+        h = ALPHA_DIFF_STEP * s
         dv = (plane_volume(mx, my, mz, a + h) - plane_volume(mx, my, mz, a - h)) / (2.0 * h)
         an = a - v / dv if dv > 0.0 else 0.5 * (lo + hi)
         if not (lo < an < hi):
             an = 0.5 * (lo + hi)
-        if hi - lo < ALPHA_BRACKET_TOL * (abs(mx) + abs(my) + abs(mz)):
+        if hi - lo < ALPHA_BRACKET_TOL * s or an == a:
             break
         a = an
     return a
