@@ -174,6 +174,11 @@ def flow_step_speed(bw: float) -> None:
           f"{dt_step / floor:.0f}× the bandwidth floor {floor * 1e3:.2f} ms (target ≤ 3×)")
 
 
+#: Simulated time of the warm-up run that compiles the melt stage's kernels before (i) is timed [µs]: past
+#: the start of melting, so the flow kernels are compiled too.
+WARMUP_US = 60
+
+
 def active_region_saving() -> None:
     """Issue 3 §2: a coarse 100 W single track with flow, the flow on the active region (default band of 4
     cells) against the flow on the whole grid (band 1000 cells): wall time, steps without flow, pool size."""
@@ -186,6 +191,9 @@ def active_region_saving() -> None:
             "scan": {"start_um": [60, 100], "length_um": 280}, "physics": {"flow": True},
             "numerics": {"t_end_us": 250, "checkpoint_every_us": 50}}
     with tempfile.TemporaryDirectory() as tmp:
+        # compile first (a fresh Numba cache would otherwise charge the first of the two runs)
+        run_melt(validate_scene(dict(base, numerics=dict(base["numerics"], t_end_us=WARMUP_US))), Path(tmp) / "w.nc",
+                 progress=False)
         for band in (4, 1000):
             ds = read_checkpoint(run_melt(validate_scene(dict(base, flow={"active_band_cells": band})),
                                           Path(tmp) / f"m{band}.nc", progress=False))
