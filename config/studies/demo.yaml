@@ -1,6 +1,6 @@
 # Default study of `make demo`: single tracks on a bare Ti-6Al-4V plate, laser power x energy distribution x
-# physics (conduction only / with melt-pool flow). Coarse (10 um cells) so the whole study finishes in about
-# ten minutes on 2 cores; the flow cases take ~2-3 min each, the conduction cases seconds.
+# physics (conduction only / with melt-pool flow). Coarse (10 um cells) so the whole study finishes in a few
+# minutes on 2 cores; the flow cases take ~30-60 s each, the conduction cases seconds.
 name: demo
 description: >
   Single laser tracks on a bare Ti-6Al-4V plate (thermal model: conduction, latent heat, surface losses;
@@ -8,7 +8,7 @@ description: >
   energy distribution (Gaussian / uniform top hat of the same radius and power) x physics.
 base:
   material: Ti6Al4V
-  domain: {size_um: [560, 300, 250], cell_um: 10, substrate_um: 200}
+  domain: {size_um: [560, 300, 300], cell_um: 10, substrate_um: 200}   # 100 um of gas: room for splash
   laser:
     power_W: 200
     radius_um: 70            # D_L = 140 um (paper Table 3)
