@@ -142,6 +142,8 @@ def plane_alpha(mx, my, mz, f):
     lo = min(mx, 0.0) + min(my, 0.0) + min(mz, 0.0)
     hi = max(mx, 0.0) + max(my, 0.0) + max(mz, 0.0)
     s = hi - lo
+    if s == 0.0:                            # no normal, no plane (mycs_normal never returns one)
+        return 0.0
     m1, m2, m3 = _sorted3(abs(mx) / s, abs(my) / s, abs(mz) / s)
     if m1 < TINY:
         m1 = 0.0
