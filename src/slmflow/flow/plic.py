@@ -40,6 +40,17 @@ def _sorted3(a, b, c):
     return a, b, c
 
 
+@njit(cache=True, inline="always")
+def _unit_sorted(mx, my, mz, s):
+    """|m| / s sorted ascending (s = |m|₁), the two smallest set to 0 below TINY: the frame of _volume_half."""
+    m1, m2, m3 = _sorted3(abs(mx) / s, abs(my) / s, abs(mz) / s)
+    if m1 < TINY:
+        m1 = 0.0
+    if m2 < TINY:
+        m2 = 0.0
+    return m1, m2, m3
+
+
 @njit(cache=True)
 def _volume_half(m1, m2, m3, a):
     """Volume under m·x = a in the unit cube for 0 ≤ m1 ≤ m2 ≤ m3, m1 + m2 + m3 = 1, 0 ≤ a ≤ 1/2."""
@@ -68,11 +79,7 @@ def plane_volume(mx, my, mz, alpha):
         return 0.0
     if a >= 1.0:
         return 1.0
-    m1, m2, m3 = _sorted3(abs(mx) / s, abs(my) / s, abs(mz) / s)
-    if m1 < TINY:
-        m1 = 0.0
-    if m2 < TINY:
-        m2 = 0.0
+    m1, m2, m3 = _unit_sorted(mx, my, mz, s)
     if a <= 0.5:
         return _volume_half(m1, m2, m3, a)
     return 1.0 - _volume_half(m1, m2, m3, 1.0 - a)
@@ -144,11 +151,7 @@ def plane_alpha(mx, my, mz, f):
     s = hi - lo
     if s == 0.0:                            # no normal, no plane (mycs_normal never returns one)
         return 0.0
-    m1, m2, m3 = _sorted3(abs(mx) / s, abs(my) / s, abs(mz) / s)
-    if m1 < TINY:
-        m1 = 0.0
-    if m2 < TINY:
-        m2 = 0.0
+    m1, m2, m3 = _unit_sorted(mx, my, mz, s)
     ah = _alpha_half(m1, m2, m3, min(f, 1.0 - f))
     a = min(max(lo + s * (ah if f <= 0.5 else 1.0 - ah), lo), hi)
     for _ in range(ALPHA_MAX_ITER):
