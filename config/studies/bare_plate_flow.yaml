@@ -2,6 +2,8 @@
 # and uniform beams (the issue's 150/200/300 W Gaussian and 200 W uniform are among the twelve cases).
 # The demo's scene on a plate wide enough for the 300 W flow pool (~300 um): 10 um cells, absorptivity 0.4.
 # Run it with `make demo STUDY=config/studies/bare_plate_flow.yaml` (~15 min on 2 cores).
+# Recoil acts at every temperature, as Eq. 8 is written (flow.recoil_onset: all, the default);
+# bare_plate_recoil_boiling.yaml is the same study with recoil only above boiling.
 name: bare_plate_flow
 description: >
   Single laser tracks on a bare Ti-6Al-4V plate, laser power x energy distribution x physics (conduction

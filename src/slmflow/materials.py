@@ -167,9 +167,10 @@ class Material:
         return p0 * np.exp(s.latent_vaporization_J_per_kg * s.molar_mass_kg_per_mol * (T - s.boiling_K)
                            / (R_GAS * T * s.boiling_K))
 
-    def recoil_pressure(self, T, p0: float):
-        """0.54·p_sat [Pa] (Eq. 8)."""
-        return 0.54 * self.saturation_pressure(T, p0)
+    def recoil_pressure(self, T, p0: float, from_boiling: bool = False):
+        """0.54·p_sat [Pa] (Eq. 8); with from_boiling, 0 below the boiling point T_LV (config flow.recoil_onset)."""
+        p = 0.54 * self.saturation_pressure(T, p0)
+        return np.where(np.asarray(T) >= self.spec.boiling_K, p, 0.0) if from_boiling else p
 
 
 #: Fraction of the laser the top four metal cells absorb at full melting (paper §2.2, Eq. 13).

@@ -46,6 +46,18 @@ def test_recoil_pressure_validation_table(T, p):
     assert TI.recoil_pressure([float(T)], 101000.0)[0] == pytest.approx(p, rel=0.02)
 
 
+def test_recoil_from_boiling_is_zero_below_T_LV_and_eq8_above():
+    """config flow.recoil_onset = boiling: no recoil below T_LV (Eq. 8 there gives 1.8e4 Pa at 2750 K),
+    Eq. 8 unchanged at and above it."""
+    T_LV = TI.spec.boiling_K
+    T = np.array([300.0, 2750.0, T_LV - 1e-9, T_LV, 3500.0])
+    all_T, boiling = TI.recoil_pressure(T, 101000.0), TI.recoil_pressure(T, 101000.0, from_boiling=True)
+    assert all_T[1] == pytest.approx(1.78e4, rel=0.01)
+    assert np.all(boiling[:3] == 0.0)
+    assert np.array_equal(boiling[3:], all_T[3:])
+    assert boiling[3] == pytest.approx(0.54 * 101000.0, rel=1e-12)
+
+
 def test_gamma2_four_cell_rule_and_eq13():
     dx = 4e-6
     g2 = gamma2(dx)

@@ -36,7 +36,7 @@ def flow_properties(scene: Scene, material: Material) -> FlowProperties:
         rho1=float(material.density(s.liquidus_K)), rho2=s.gas.density_kg_per_m3, mu2=s.gas.viscosity_Pa_s,
         mu1_of_T=material.viscosity, melt_fraction_of_T=material.melt_fraction,
         sigma=s.surface_tension_N_per_m, dsigma_dT=s.dsigma_dT_N_per_m_K,
-        recoil_of_T=lambda T: material.recoil_pressure(T, p0),
+        recoil_of_T=lambda T: material.recoil_pressure(T, p0, from_boiling=fl.recoil_onset == "boiling"),
         K_c=fl.darcy_Kc_kg_per_m3_s, C_k=fl.darcy_Ck, gravity=fl.gravity_m_per_s2)
 
 
