@@ -112,6 +112,7 @@ def pressure_solve() -> None:
     a, out = np.random.rand(*shape), np.zeros(shape)
     laplacian_sweep(a, out)
     t_sweep = min(_timed(lambda: laplacian_sweep(a, out)) for _ in range(20))
+    t_op = operator_time(solver, a, out)
     p6 = np.zeros(shape)
     t = time.perf_counter()
     solver.solve(s, p6, tol=1e-6)
@@ -120,6 +121,17 @@ def pressure_solve() -> None:
           f"{t_cold * 1e3:.0f} ms = {t_cold / t_sweep:.0f} plain-stencil sweeps (residual {rel:.1e}); warm start (source "
           f"changed 1 %) {it_warm} iterations {t_warm * 1e3:.0f} ms = {t_warm / t_sweep:.0f} sweeps (residual {rel2:.1e}); "
           f"to 1e-6 (cold): {it_6} iterations {t_6 / t_sweep:.0f} sweeps; one sweep {t_sweep * 1e3:.2f} ms; target ≤ 50 sweeps")
+    print(f"  the same in applications of the solver's own operator A (variable β, {t_op * 1e3:.2f} ms, "
+          f"{t_op / t_sweep:.1f} plain sweeps): cold {t_cold / t_op:.0f}, warm {t_warm / t_op:.0f}, to 1e-6 {t_6 / t_op:.0f}")
+
+
+def operator_time(solver, a, out) -> float:
+    """Best time of one application of the pressure solver's finest-grid operator A (apply_operator with its
+    conductances): the multigrid literature's work unit, a second unit beside the plain constant stencil."""
+    from slmflow.flow.multigrid import apply_operator
+    g = solver.levels[0].g
+    apply_operator(a, *g, out)
+    return min(_timed(lambda: apply_operator(a, *g, out)) for _ in range(20))
 
 
 def flow_step_speed(bw: float) -> None:
@@ -167,10 +179,12 @@ def flow_step_speed(bw: float) -> None:
     phi = np.zeros(fb.shape)
     ps.solve(np.random.default_rng(0).normal(size=fb.shape), phi, tol=Flow().pressure_tol)
     t_p = time.perf_counter() - t
+    t_op = operator_time(ps, a, out)
     floor = 14 * 8 * fb.size / bw
     print(f"  active region {fb.shape} = {fb.size} cells of {f.size} ({fb.size / f.size:.1%}); {dt_step:.3f} s per flow step "
           f"(pressure {its[-1][0]} it, viscous CG {its[-1][1]} it); one pressure solve (build + solve to "
-          f"{Flow().pressure_tol:g}) {t_p / t_sweep:.0f} plain-stencil sweeps of the box (target ≤ 50); step = "
+          f"{Flow().pressure_tol:g}) {t_p / t_sweep:.0f} plain-stencil sweeps of the box (target ≤ 50), "
+          f"{t_p / t_op:.0f} applications of its own operator; step = "
           f"{dt_step / floor:.0f}× the bandwidth floor {floor * 1e3:.2f} ms (target ≤ 3×)")
 
 
@@ -203,14 +217,23 @@ def active_region_saving() -> None:
                   f"pool W×D {ds['pool_width'].values.max() * 1e6:.0f}×{ds['pool_depth'].values.max() * 1e6:.0f} µm")
 
 
+#: Cell sizes of the static droplet's grid ladder [µm]: the issue's 4 µm (D = 10 cells), then 14 and 20 cells.
+DROPLET_CELLS_UM = (4.0, 20.0 / 7.0, 2.0)
+
+
 def static_droplet_bench() -> None:
-    """The static Ti-6Al-4V droplet of issue 3 §3 for the full 20 µs: Laplace pressure and spurious velocity."""
+    """The static Ti-6Al-4V droplet of issue 3 §3 for the full 20 µs: Laplace pressure and spurious velocity,
+    at the issue's Δx = 4 µm and on two finer grids (how the spurious velocity falls with the curvature error)."""
     from slmflow.flow.capillary_cases import static_droplet
-    r = static_droplet(t_end_us=20.0)
-    hist = r.pop("velocity_history")
-    print(f"  D = 40 µm, Δx = 4 µm, 20 µs ({r['steps']} steps, {r['wall_s']:.0f} s): Laplace error {r['laplace_rel_error']:+.2e} "
-          f"(target 2 %), max |u| {r['max_velocity_m_per_s']:.2e} m/s (target 1e-3), |u| at the end {hist[-1]:.2e} m/s, "
-          f"volume error {r['volume_rel_error']:.1e}")
+    prev = None
+    for dx in DROPLET_CELLS_UM:
+        r = static_droplet(t_end_us=20.0, dx_um=dx)
+        hist = r.pop("velocity_history")
+        order = "" if prev is None else f", order {math.log(prev[1] / r['max_velocity_m_per_s']) / math.log(prev[0] / dx):.1f}"
+        print(f"  D = 40 µm, Δx = {dx:.2f} µm (D/Δx = {40 / dx:.0f}), 20 µs ({r['steps']} steps, {r['wall_s']:.0f} s): Laplace "
+              f"error {r['laplace_rel_error']:+.2e} (target 2 %), max |u| {r['max_velocity_m_per_s']:.2e} m/s (target 1e-3 at "
+              f"4 µm{order}), |u| at the end {hist[-1]:.2e} m/s, volume error {r['volume_rel_error']:.1e}")
+        prev = (dx, r["max_velocity_m_per_s"])
 
 
 def speed_vs_error() -> None:
