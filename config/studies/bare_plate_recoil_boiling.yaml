@@ -19,7 +19,7 @@ base:
     absorptivity: 0.4
   scan: {tracks: 1, start_um: [100, 200], length_um: 360}
   physics: {evaporation: true, radiation: true, convection: true}
-  flow: {recoil_onset: boiling}
+  flow: {recoil_onset: boiling, lid: absorbing}
   numerics: {t_end_us: 600, checkpoint_every_us: 100}
 sweep:
   laser.power_W: [150, 200, 300]

@@ -123,6 +123,10 @@ class Flow(_Section):
     pressure_tol: float = Field(1e-8, gt=0, lt=1, description="relative residual of the pressure solve [-]")
     viscous_tol: float = Field(1e-10, gt=0, lt=1, description="relative residual of the implicit viscous solve [-]")
     gravity_m_per_s2: float = Field(9.81, ge=0, description="gravity along −z [m/s²]")
+    lid: Literal["wall", "absorbing"] = Field("wall", description="the domain's top: 'wall' = closed (metal thrown up collects "
+                                              "under it and marks the pool domain_bound); 'absorbing' = metal reaching the top "
+                                              "layer of cells leaves the domain as spatter, its volume and enthalpy booked "
+                                              "(ejected_volume_m3, ejected_J) so the balances close")
     recoil_onset: Literal["all", "boiling"] = Field("all", description="where the recoil pressure of Eq. 8 acts: 'all' = at every "
                                                   "temperature, as Eq. 8 is written (0.54·p_sat is already 1.8e4 Pa at 2750 K for "
                                                   "Ti-6Al-4V); 'boiling' = only where T ≥ T_LV, as the paper's §2.2 text puts it "

@@ -17,6 +17,7 @@ from .grid import Grid, metal_fraction_plate
 from .laser import LaserSource
 from .materials import Material, PropertyTables, build_tables, load_material
 from .surface_losses import SurfaceLosses
+from .flow.lid import absorb_at_lid
 from .flow.melt_flow import MeltFlow
 from .thermal import Conduction
 
@@ -29,6 +30,8 @@ class Tally:
     lost: dict[str, float] = field(default_factory=dict)
     boundary: float = 0.0
     dissipated: float = 0.0
+    ejected: float = 0.0            # enthalpy of the metal that left through an absorbing lid
+    ejected_volume: float = 0.0     # its volume [m³]
 
     @property
     def lost_total(self) -> float:
@@ -47,7 +50,8 @@ class MeltModel:
     5. Dirichlet cells (verification cases only) reset; the heat they took is booked as boundary heat
     6. flow on the active region (physics.flow; flow/melt_flow.py, order in flow/solver.py): Navier–Stokes
        with the active surface terms, VOF advection of α1 and advection of the enthalpy and the momentum
-       with the same fluxes (Eq. 6, 8, 10, 11); the interface-dependent terms (losses) follow the new α1. No flow step
+       with the same fluxes (Eq. 6, 8, 10, 11); with flow.lid = absorbing, metal in the top layer of cells
+       leaves the domain (flow/lid.py); the interface-dependent terms (losses) follow the new α1. No flow step
        runs while nothing is molten.
 
     The stable time step is the minimum over the active terms' own limits, times numerics.cfl, and at most
@@ -129,6 +133,11 @@ class MeltModel:
                 self.flow.find_box(self.alpha, self.T)
             if self.flow.box is not None:
                 self.tally.dissipated += self.flow.step(self.alpha, self.T, h, dt)
+                if self.flow.absorbing_lid:
+                    V, E = absorb_at_lid(self.alpha, self.T, h, self.tables.rho_c2, self.tables.T0,
+                                         self.grid.cell_volume)
+                    self.tally.ejected_volume += V
+                    self.tally.ejected += E
                 self.conduction.prepare(self.T)
                 self.losses.update(self.alpha)
         self.time += dt

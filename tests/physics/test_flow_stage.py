@@ -43,6 +43,36 @@ def test_flow_track_conserves_metal_and_energy(tmp_path, flow_scene):
         assert np.isfinite(ds[v].values).all()
 
 
+def test_absorbing_lid_books_the_spatter_it_takes(flow_scene):
+    """flow.lid = absorbing: molten metal put into the top layer of cells (a splash at the lid) leaves the
+    domain in the first flow step, and the metal volume and the energy balance still close with what the lid
+    took booked (flow/lid.py)."""
+    flow_scene["flow"] = {"lid": "absorbing"}
+    model = MeltModel(validate_scene(flow_scene))
+    nz, ny, nx = model.alpha.shape
+    blob = (slice(nz - 2, nz), slice(ny // 2 - 2, ny // 2 + 2), slice(nx // 2 - 2, nx // 2 + 2))
+    model.alpha[blob] = 1.0
+    model.T[blob] = model.material.spec.liquidus_K + 200.0
+    model.h[:] = model.conduction.enthalpy(model.T)
+    model.conduction.prepare(model.T)
+    model.losses.update(model.alpha)
+    vol0, E0 = model.alpha.sum() * model.grid.cell_volume, model.stored_energy()
+    taken = model.alpha[-1].sum() * model.grid.cell_volume
+    for _ in range(3):
+        model.step(model.stable_dt())
+    tl = model.tally
+    vol = model.alpha.sum() * model.grid.cell_volume
+    balance = (model.stored_energy() - E0) - tl.absorbed + tl.lost_total - tl.dissipated + tl.ejected
+    print(f"absorbing lid: took {tl.ejected_volume / taken:.3f} of the top layer's metal, volume closure "
+          f"{abs(vol + tl.ejected_volume - vol0) / vol0:.1e}, energy closure {abs(balance) / tl.ejected:.1e} of the "
+          f"ejected {tl.ejected:.3e} J")
+    assert model.flow.flow_steps > 0
+    assert not (model.alpha[-1] > 0).any()
+    assert tl.ejected_volume >= taken * (1 - 1e-12)
+    assert abs(vol + tl.ejected_volume - vol0) <= 1e-10 * vol0
+    assert tl.ejected > 0 and abs(balance) <= 1e-9 * tl.ejected
+
+
 def test_controller_cuts_an_oversized_step_request(flow_scene):
     flow_scene["numerics"]["dt_max_us"] = 1000.0           # far above every limit
     model = MeltModel(validate_scene(flow_scene))

@@ -46,7 +46,8 @@ DIAG_VARS = {
     "lost_energy": ("J", "energy lost through the surface (convection + radiation + evaporation) since the start"),
     "boundary_energy": ("J", "heat taken by Dirichlet cells since the start"),
     "dissipated_energy": ("J", "viscous dissipation added to the enthalpy since the start (flow only)"),
-    "balance_error": ("1", "(stored − absorbed + lost + boundary − dissipated) / absorbed"),
+    "ejected_energy": ("J", "enthalpy of the metal that left through an absorbing lid since the start (flow.lid)"),
+    "balance_error": ("1", "(stored − absorbed + lost + boundary − dissipated + ejected) / absorbed"),
     "max_speed": ("m s-1", "largest face velocity (flow only; 0 without flow)"),
 }
 
@@ -85,8 +86,9 @@ def _sample(model: MeltModel, rec: Record) -> None:
            "pool_length": L, "pool_width": W, "pool_depth": D, "beam_x": X, "beam_y": Y,
            "absorbed_power": model.last_power, "absorbed_energy": absorbed, "stored_energy": stored,
            "lost_energy": tl.lost_total, "boundary_energy": tl.boundary,
-           "dissipated_energy": tl.dissipated,
-           "balance_error": (stored - absorbed + tl.lost_total + tl.boundary - tl.dissipated) / absorbed if absorbed > 0 else 0.0,
+           "dissipated_energy": tl.dissipated, "ejected_energy": tl.ejected,
+           "balance_error": (stored - absorbed + tl.lost_total + tl.boundary - tl.dissipated + tl.ejected) / absorbed
+           if absorbed > 0 else 0.0,
            "max_speed": model.flow.solver.umax if model.flow is not None and model.flow.box is not None else 0.0}
     for k, v in row.items():
         rec.diag[k].append(float(v))
@@ -133,7 +135,8 @@ def build_dataset(model: MeltModel, rec: Record, wall: float, complete: bool, st
                          active_terms=" ".join(model.active_terms), dt_rate_per_s=model.conduction.rate,
                          initial_energy_J=rec.E0, absorbed_J=tl.absorbed, boundary_J=tl.boundary,
                          bed_top_m=model.bed_top, liquidus_K=model.material.spec.liquidus_K,
-                         cells=model.grid.ncells, t_end_s=sc.t_end_s, dissipated_J=tl.dissipated, **flow,
+                         cells=model.grid.ncells, t_end_s=sc.t_end_s, dissipated_J=tl.dissipated, ejected_J=tl.ejected,
+                         ejected_volume_m3=tl.ejected_volume, **flow,
                          **{f"lost_{k}_J": v for k, v in tl.lost.items()})
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
@@ -146,7 +149,8 @@ def _resume(model: MeltModel, rec: Record, ds: xr.Dataset) -> None:
     model.steps = int(ds.attrs["steps"])
     model.tally = Tally(absorbed=float(ds.attrs["absorbed_J"]), boundary=float(ds.attrs["boundary_J"]),
                         lost={k: float(ds.attrs[f"lost_{k}_J"]) for k in model.losses.names},
-                        dissipated=float(ds.attrs.get("dissipated_J", 0.0)))
+                        dissipated=float(ds.attrs.get("dissipated_J", 0.0)), ejected=float(ds.attrs.get("ejected_J", 0.0)),
+                        ejected_volume=float(ds.attrs.get("ejected_volume_m3", 0.0)))
     if model.flow is not None:
         model.alpha[:] = ds["alpha1"].values
         model.losses.update(model.alpha)
