@@ -15,7 +15,8 @@ detrended profile.
 Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
 DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end
 (diagnostics.metal_at_lid: spatter on the closed lid): the size is then the domain's, not the physics',
-and the row should not be read as a result.
+and the row should not be read as a result. With flow.lid = absorbing that metal leaves the domain instead
+(flow/lid.py) and ``ejected_volume_um3`` says how much did.
 """
 
 from __future__ import annotations

@@ -269,5 +269,5 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
     lid = metal_at_lid(model.alpha)
     if lid:
         log.warning("metal reached the domain's lid in %d cells of its top layer: the box is too low for this "
-                    "track (raise domain.size_um[2]); its pool size is marked domain_bound", lid)
+                    "track (raise domain.size_um[2], or set flow.lid: absorbing); its pool size is marked domain_bound", lid)
     return out
