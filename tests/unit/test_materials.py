@@ -58,6 +58,19 @@ def test_recoil_from_boiling_is_zero_below_T_LV_and_eq8_above():
     assert boiling[3] == pytest.approx(0.54 * 101000.0, rel=1e-12)
 
 
+def test_flow_recoil_follows_config_recoil_onset(small_scene_dict):
+    """The melt stage's flow takes its recoil law from config flow.recoil_onset (melt_flow.flow_properties)."""
+    from slmflow.config import validate_scene
+    from slmflow.flow.melt_flow import flow_properties
+    T = np.array([2750.0, 3500.0])
+    p0 = small_scene_dict.get("environment", {}).get("pressure_Pa", 101000.0)
+    for onset, below in (("all", True), ("boiling", False)):
+        small_scene_dict["flow"] = {"recoil_onset": onset}
+        p = flow_properties(validate_scene(small_scene_dict), TI).recoil_of_T(T)
+        assert (p[0] > 0) == below
+        assert p[1] == pytest.approx(float(TI.recoil_pressure([3500.0], p0)[0]), rel=1e-12)
+
+
 def test_gamma2_four_cell_rule_and_eq13():
     dx = 4e-6
     g2 = gamma2(dx)
