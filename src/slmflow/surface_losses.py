@@ -5,7 +5,8 @@
     evaporation  0.82 L_v M p0 / √(2π M R T) · exp(L_v M (T − T_LV)/(R T T_LV))
 
 each times the interface density |∇α'| [1/m] and the weight 2Cρ_T/(C1ρ1 + C2ρ2) that puts the loss on
-the metal side (Eq. 11). |∇α'| is by central differences; for a flat plate the weighted density sums to
+the metal side (Eq. 11). |∇α'| is by central differences (interface_density: jumps across the faces where α'
+is not monotone); for a flat plate the weighted density sums to
 exactly 1/Δx over the column (loss per unit area). The kernels loop over the interface cells only and
 take the loss straight out of the enthalpy; each returns the power it removed [W]. Terms switched off in
 ``physics`` are not built.
@@ -26,9 +27,22 @@ from .thermal import _lerp
 
 
 def interface_density(alpha: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
-    """(flat indices, |∇α'|) of the cells where the central-difference gradient of α' is non-zero."""
-    g = np.gradient(alpha, dx, edge_order=1)
-    mag = np.sqrt(sum(gi ** 2 for gi in g))
+    """(flat indices, |∇α'|) of the cells where it is non-zero. Each axis contributes the mean of the
+    absolute jumps of α' across the cell's two faces, (|α_{i+1} − α_i| + |α_i − α_{i−1}|)/(2Δx) (a domain
+    side has no jump): where α' is monotone along the axis, that is the central difference |α_{i+1} −
+    α_{i−1}|/(2Δx); where it is not, as in a one-cell fragment of spatter or a one-cell-thick sheet, the
+    central difference is 0 in the metal cell and the loss would fall on the gas beside it with weight ≈ 0,
+    so nothing would cool the fragment: a 300 W track's fragment in the beam reached 20 000 K (measured)."""
+    mag2 = np.zeros_like(alpha)
+    for a in range(alpha.ndim):
+        jump = np.abs(np.diff(alpha, axis=a))
+        pad = [(0, 0)] * alpha.ndim
+        pad[a] = (1, 0)
+        lo = np.pad(jump, pad)                       # the jump across each cell's lower face (0 at a side)
+        pad[a] = (0, 1)
+        hi = np.pad(jump, pad)
+        mag2 += ((lo + hi) / (2.0 * dx)) ** 2
+    mag = np.sqrt(mag2)
     idx = np.flatnonzero(mag.ravel() > 0)
     return idx, mag.ravel()[idx].copy()
 
