@@ -127,6 +127,9 @@ class Flow(_Section):
                                               "under it and marks the pool domain_bound); 'absorbing' = metal reaching the top "
                                               "layer of cells leaves the domain as spatter, its volume and enthalpy booked "
                                               "(ejected_volume_m3, ejected_J) so the balances close")
+    vaporize_above_K: float | None = Field(1.0e4, gt=0, description="metal hotter than this is vapour and leaves the domain, "
+                                           "booked with the spatter (flow/vapour.py: sub-cell fragments in the beam have no "
+                                           "temperature where Eq. 11's evaporation balances the laser) [K]; null = never")
     recoil_onset: Literal["all", "boiling"] = Field("all", description="where the recoil pressure of Eq. 8 acts: 'all' = at every "
                                                   "temperature, as Eq. 8 is written (0.54·p_sat is already 1.8e4 Pa at 2750 K for "
                                                   "Ti-6Al-4V); 'boiling' = only where T ≥ T_LV, as the paper's §2.2 text puts it "

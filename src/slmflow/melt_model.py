@@ -19,6 +19,7 @@ from .materials import Material, PropertyTables, build_tables, load_material
 from .surface_losses import SurfaceLosses
 from .flow.lid import absorb_at_lid
 from .flow.melt_flow import MeltFlow
+from .flow.vapour import vaporize_hot_metal
 from .thermal import Conduction
 
 
@@ -30,7 +31,7 @@ class Tally:
     lost: dict[str, float] = field(default_factory=dict)
     boundary: float = 0.0
     dissipated: float = 0.0
-    ejected: float = 0.0            # enthalpy of the metal that left through an absorbing lid
+    ejected: float = 0.0            # enthalpy of the metal that left: through an absorbing lid, or as vapour
     ejected_volume: float = 0.0     # its volume [m³]
 
     @property
@@ -51,7 +52,8 @@ class MeltModel:
     6. flow on the active region (physics.flow; flow/melt_flow.py, order in flow/solver.py): Navier–Stokes
        with the active surface terms, VOF advection of α1 and advection of the enthalpy and the momentum
        with the same fluxes (Eq. 6, 8, 10, 11); with flow.lid = absorbing, metal in the top layer of cells
-       leaves the domain (flow/lid.py); the interface-dependent terms (losses) follow the new α1. No flow step
+       leaves the domain (flow/lid.py), and metal above flow.vaporize_above_K leaves as vapour
+       (flow/vapour.py); the interface-dependent terms (losses) follow the new α1. No flow step
        runs while nothing is molten.
 
     The stable time step is the minimum over the active terms' own limits, times numerics.cfl, and at most
@@ -133,9 +135,13 @@ class MeltModel:
                 self.flow.find_box(self.alpha, self.T)
             if self.flow.box is not None:
                 self.tally.dissipated += self.flow.step(self.alpha, self.T, h, dt)
+                tb, vol = self.tables, self.grid.cell_volume
                 if self.flow.absorbing_lid:
-                    V, E = absorb_at_lid(self.alpha, self.T, h, self.tables.rho_c2, self.tables.T0,
-                                         self.grid.cell_volume)
+                    V, E = absorb_at_lid(self.alpha, self.T, h, tb.rho_c2, tb.T0, vol)
+                    self.tally.ejected_volume += V
+                    self.tally.ejected += E
+                if self.flow.vaporize_above_K is not None:
+                    V, E = vaporize_hot_metal(self.alpha, self.T, h, tb.rho_c2, tb.T0, self.flow.vaporize_above_K, vol)
                     self.tally.ejected_volume += V
                     self.tally.ejected += E
                 self.conduction.prepare(self.T)

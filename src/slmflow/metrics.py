@@ -60,7 +60,7 @@ def melt_metrics(ds: xr.Dataset) -> dict:
     out["stored_J"] = float(ds["stored_energy"].values[-1])
     out["lost_J"] = float(ds["lost_energy"].values[-1])
     out["energy_balance_error"] = float(ds["balance_error"].values[-1])
-    out["ejected_volume_um3"] = float(ds.attrs.get("ejected_volume_m3", 0.0)) * 1e18   # spatter out of an absorbing lid
+    out["ejected_volume_um3"] = float(ds.attrs.get("ejected_volume_m3", 0.0)) * 1e18   # out of an absorbing lid, or vapour
     out["wall_s"] = float(ds.attrs["wall_time_s"])
     out["cells"] = int(ds.attrs["cells"])
     out["steps"] = int(ds.attrs["steps"])

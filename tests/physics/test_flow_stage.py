@@ -15,6 +15,12 @@ from slmflow.stages.melt import restart_path, run_melt
 from ..conftest import ROOT
 
 
+def _ejected_cells(ds) -> float:
+    """The metal volume that left the domain (vapour, or through an absorbing lid), in cells."""
+    dx = float(ds["x"].values[1] - ds["x"].values[0])
+    return float(ds.attrs["ejected_volume_m3"]) / dx ** 3
+
+
 @pytest.fixture
 def flow_scene(small_scene_dict):
     small_scene_dict["physics"]["flow"] = True
@@ -26,7 +32,8 @@ def test_flow_track_conserves_metal_and_energy(tmp_path, flow_scene):
     ds = read_checkpoint(run_melt(validate_scene(flow_scene), tmp_path / "m.nc", progress=False))
     a0 = ds["alpha1_snap"].values[0].astype(float)          # the initial plate: exactly 0 or 1
     a = ds["alpha1"].values
-    drift = abs(a.sum() - a0.sum()) / a0.sum()
+    out = _ejected_cells(ds)
+    drift = abs(a.sum() + out - a0.sum()) / a0.sum()    # the metal that left as vapour is booked (flow/vapour.py)
     err = np.abs(ds["balance_error"].values).max()
     steps, flow_steps = ds.attrs["steps"], ds.attrs["flow_steps"]
     active = ds.attrs["flow_active_cells"] / flow_steps / ds.attrs["cells"]
@@ -73,6 +80,34 @@ def test_absorbing_lid_books_the_spatter_it_takes(flow_scene):
     assert tl.ejected > 0 and abs(balance) <= 1e-9 * tl.ejected
 
 
+def test_metal_above_the_vapour_limit_leaves_with_its_volume_and_enthalpy_booked(flow_scene):
+    """A sub-cell fragment (α1 = 0.05) at 12 000 K in the gas above the plate: above flow.vaporize_above_K
+    (10 000 K) it is vapour and leaves in the first flow step (flow/vapour.py); the metal volume and the
+    energy balance still close with it booked."""
+    model = MeltModel(validate_scene(flow_scene))
+    nz, ny, nx = model.alpha.shape
+    top = int(np.flatnonzero(model.alpha[:, 0, 0] > 0.5).max())
+    cell = (top + 3, ny // 2, nx // 2)
+    model.alpha[cell] = 0.05
+    model.T[cell] = 12000.0
+    model.h[:] = model.conduction.enthalpy(model.T)
+    model.conduction.prepare(model.T)
+    model.losses.update(model.alpha)
+    vol0, E0 = model.alpha.sum() * model.grid.cell_volume, model.stored_energy()
+    model.step(model.stable_dt())
+    tl = model.tally
+    vol = model.alpha.sum() * model.grid.cell_volume
+    balance = (model.stored_energy() - E0) - tl.absorbed + tl.lost_total - tl.dissipated + tl.ejected
+    assert model.flow.flow_steps == 1
+    assert not ((model.alpha > 0) & (model.T >= model.scene.flow.vaporize_above_K)).any()
+    above = model.alpha[top + 1:].sum() * model.grid.cell_volume
+    print(f"vapour: {tl.ejected_volume / (0.05 * model.grid.cell_volume):.3f} of the fragment left, "
+          f"{above / (0.05 * model.grid.cell_volume):.3f} stayed (moved to cooler cells in the step)")
+    assert tl.ejected_volume >= 0.5 * 0.05 * model.grid.cell_volume
+    assert tl.ejected_volume > 0 and abs(vol + tl.ejected_volume - vol0) <= 1e-10 * vol0
+    assert tl.ejected > 0 and abs(balance) <= 1e-9 * tl.ejected
+
+
 def test_controller_cuts_an_oversized_step_request(flow_scene):
     flow_scene["numerics"]["dt_max_us"] = 1000.0           # far above every limit
     model = MeltModel(validate_scene(flow_scene))
@@ -111,7 +146,8 @@ def test_hard_case_solid_like_viscosity_track(tmp_path, flow_scene):
     flow_scene["numerics"]["t_end_us"] = 60
     ds = read_checkpoint(run_melt(validate_scene(flow_scene), tmp_path / "m.nc", progress=False))
     a0, a = ds["alpha1_snap"].values[0].astype(float), ds["alpha1"].values
-    drift = abs(a.sum() - a0.sum()) / a0.sum()
+    out = _ejected_cells(ds)
+    drift = abs(a.sum() + out - a0.sum()) / a0.sum()    # the metal that left as vapour is booked (flow/vapour.py)
     err = np.abs(ds["balance_error"].values).max()
     print(f"μs = 10^7.5: volume drift {drift:.1e}, energy closure {err:.1e}, {ds.attrs['flow_steps']} flow steps, "
           f"max speed {ds['max_speed'].values.max():.2f} m/s")

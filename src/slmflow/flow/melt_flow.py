@@ -53,6 +53,7 @@ class MeltFlow:
         self.state = FlowState.zeros(shape)
         self.T_threshold = material.spec.solidus_K - fl.active_margin_K
         self.absorbing_lid = fl.lid == "absorbing"
+        self.vaporize_above_K = fl.vaporize_above_K
         self.band = fl.active_band_cells
         self.box: tuple[slice, slice, slice] | None = None
         self.flow_steps = 0

@@ -46,7 +46,7 @@ DIAG_VARS = {
     "lost_energy": ("J", "energy lost through the surface (convection + radiation + evaporation) since the start"),
     "boundary_energy": ("J", "heat taken by Dirichlet cells since the start"),
     "dissipated_energy": ("J", "viscous dissipation added to the enthalpy since the start (flow only)"),
-    "ejected_energy": ("J", "enthalpy of the metal that left through an absorbing lid since the start (flow.lid)"),
+    "ejected_energy": ("J", "enthalpy of the metal that left since the start: through an absorbing lid (flow.lid) or as vapour (flow.vaporize_above_K)"),
     "balance_error": ("1", "(stored − absorbed + lost + boundary − dissipated + ejected) / absorbed"),
     "max_speed": ("m s-1", "largest face velocity (flow only; 0 without flow)"),
 }
