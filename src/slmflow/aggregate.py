@@ -27,7 +27,8 @@ def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> 
             col = axis.split(".")[-1]
             if col not in row:
                 row[col] = value
-        for k in ("width_spread", "depth_spread", "length_spread", "cell_um", "hatch_um", "tracks", "ejected_volume_um3"):
+        for k in ("width_spread", "depth_spread", "length_spread", "cell_um", "hatch_um", "tracks", "ejected_volume_um3",
+                  "vaporized_volume_um3"):
             row[k] = m.get(k)
         rows.append(row)
     df = pd.DataFrame(rows)

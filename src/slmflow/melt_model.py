@@ -33,6 +33,7 @@ class Tally:
     dissipated: float = 0.0
     ejected: float = 0.0            # enthalpy of the metal that left: through an absorbing lid, or as vapour
     ejected_volume: float = 0.0     # its volume [m³]
+    vaporized_volume: float = 0.0   # the part of it that left as vapour [m³]
 
     @property
     def lost_total(self) -> float:
@@ -143,6 +144,7 @@ class MeltModel:
                 if self.flow.vaporize_above_K is not None:
                     V, E = vaporize_hot_metal(self.alpha, self.T, h, tb.rho_c2, tb.T0, self.flow.vaporize_above_K, vol)
                     self.tally.ejected_volume += V
+                    self.tally.vaporized_volume += V
                     self.tally.ejected += E
                 self.conduction.prepare(self.T)
                 self.losses.update(self.alpha)

@@ -75,7 +75,7 @@ def test_absorbing_lid_books_the_spatter_it_takes(flow_scene):
           f"ejected {tl.ejected:.3e} J")
     assert model.flow.flow_steps > 0
     assert not (model.alpha[-1] > 0).any()
-    assert tl.ejected_volume >= taken * (1 - 1e-12)
+    assert tl.ejected_volume >= taken * (1 - 1e-12) and tl.vaporized_volume == 0.0
     assert abs(vol + tl.ejected_volume - vol0) <= 1e-10 * vol0
     assert tl.ejected > 0 and abs(balance) <= 1e-9 * tl.ejected
 
@@ -104,6 +104,7 @@ def test_metal_above_the_vapour_limit_leaves_with_its_volume_and_enthalpy_booked
     print(f"vapour: {tl.ejected_volume / (0.05 * model.grid.cell_volume):.3f} of the fragment left, "
           f"{above / (0.05 * model.grid.cell_volume):.3f} stayed (moved to cooler cells in the step)")
     assert tl.ejected_volume >= 0.5 * 0.05 * model.grid.cell_volume
+    assert tl.vaporized_volume == tl.ejected_volume          # no lid here: all of it left as vapour
     assert tl.ejected_volume > 0 and abs(vol + tl.ejected_volume - vol0) <= 1e-10 * vol0
     assert tl.ejected > 0 and abs(balance) <= 1e-9 * tl.ejected
 

@@ -136,7 +136,7 @@ def build_dataset(model: MeltModel, rec: Record, wall: float, complete: bool, st
                          initial_energy_J=rec.E0, absorbed_J=tl.absorbed, boundary_J=tl.boundary,
                          bed_top_m=model.bed_top, liquidus_K=model.material.spec.liquidus_K,
                          cells=model.grid.ncells, t_end_s=sc.t_end_s, dissipated_J=tl.dissipated, ejected_J=tl.ejected,
-                         ejected_volume_m3=tl.ejected_volume, **flow,
+                         ejected_volume_m3=tl.ejected_volume, vaporized_volume_m3=tl.vaporized_volume, **flow,
                          **{f"lost_{k}_J": v for k, v in tl.lost.items()})
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
@@ -150,7 +150,8 @@ def _resume(model: MeltModel, rec: Record, ds: xr.Dataset) -> None:
     model.tally = Tally(absorbed=float(ds.attrs["absorbed_J"]), boundary=float(ds.attrs["boundary_J"]),
                         lost={k: float(ds.attrs[f"lost_{k}_J"]) for k in model.losses.names},
                         dissipated=float(ds.attrs.get("dissipated_J", 0.0)), ejected=float(ds.attrs.get("ejected_J", 0.0)),
-                        ejected_volume=float(ds.attrs.get("ejected_volume_m3", 0.0)))
+                        ejected_volume=float(ds.attrs.get("ejected_volume_m3", 0.0)),
+                        vaporized_volume=float(ds.attrs.get("vaporized_volume_m3", 0.0)))
     if model.flow is not None:
         model.alpha[:] = ds["alpha1"].values
         model.losses.update(model.alpha)
