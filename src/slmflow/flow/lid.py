@@ -16,16 +16,22 @@ from __future__ import annotations
 import numpy as np
 
 
+def metal_to_gas(alpha: np.ndarray, T: np.ndarray, h: np.ndarray, mask: np.ndarray, rho_c2: float, T0: float,
+                 cell_volume: float) -> tuple[float, float]:
+    """Turn the metal of the cells in mask (a boolean array or a view of one) into gas at their own T, in
+    place: α1 → 0, h → ρ2C2(T − T0). Returns the metal volume [m³] and the enthalpy [J] removed."""
+    if not mask.any():
+        return 0.0, 0.0
+    gas_h = rho_c2 * (T[mask] - T0)
+    energy = float(np.sum(h[mask] - gas_h)) * cell_volume
+    volume = float(np.sum(alpha[mask])) * cell_volume
+    h[mask] = gas_h
+    alpha[mask] = 0.0
+    return volume, energy
+
+
 def absorb_at_lid(alpha: np.ndarray, T: np.ndarray, h: np.ndarray, rho_c2: float, T0: float,
                   cell_volume: float) -> tuple[float, float]:
     """Turn the metal of the top layer (arrays (z, y, x), layer z = −1) into gas, in place. Returns the metal
     volume [m³] and the enthalpy [J] taken out of the domain."""
-    top = alpha[-1] > 0.0
-    if not top.any():
-        return 0.0, 0.0
-    gas_h = rho_c2 * (T[-1][top] - T0)
-    energy = float(np.sum(h[-1][top] - gas_h)) * cell_volume
-    volume = float(np.sum(alpha[-1][top])) * cell_volume
-    h[-1][top] = gas_h
-    alpha[-1][top] = 0.0
-    return volume, energy
+    return metal_to_gas(alpha[-1], T[-1], h[-1], alpha[-1] > 0.0, rho_c2, T0, cell_volume)

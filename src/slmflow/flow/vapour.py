@@ -9,24 +9,18 @@ temperature balances the two (the flux saturates near 1e11 W/m² as T → ∞), 
 flow step every cell whose metal is hotter than the limit becomes gas at its own temperature (α1 → 0,
 h → ρ2C2(T − T0)), and the metal volume and enthalpy removed are returned for the melt stage to book with
 the metal that left through the lid (so the balances close). The default limit, 10 000 K, is three times
-the boiling point and above every resolved surface cell seen (≤ 6 400 K on the 300 W tracks).
+the boiling point and above every peak temperature of the 300 W tracks' flow runs (≤ 6 400 K).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .lid import metal_to_gas
+
 
 def vaporize_hot_metal(alpha: np.ndarray, T: np.ndarray, h: np.ndarray, rho_c2: float, T0: float, T_vapour: float,
                        cell_volume: float) -> tuple[float, float]:
     """Turn the metal of every cell at or above T_vapour into gas, in place. Returns the metal volume [m³]
     and the enthalpy [J] removed."""
-    hot = (alpha > 0.0) & (T >= T_vapour)
-    if not hot.any():
-        return 0.0, 0.0
-    gas_h = rho_c2 * (T[hot] - T0)
-    energy = float(np.sum(h[hot] - gas_h)) * cell_volume
-    volume = float(np.sum(alpha[hot])) * cell_volume
-    h[hot] = gas_h
-    alpha[hot] = 0.0
-    return volume, energy
+    return metal_to_gas(alpha, T, h, (alpha > 0.0) & (T >= T_vapour), rho_c2, T0, cell_volume)
