@@ -16,7 +16,7 @@
     32–64³: E1, volume error, bounds, ns per cell and step → benchmarks/out/vof_cases.csv.
 (f) The pressure solve (flow/multigrid.py) on 180×100×55 at density ratio 4420:1, in plain 7-point
     stencil sweeps measured in the same run (target ≤ 50), cold and warm-started.
-(g) The static droplet (flow/capillary_cases.py) for its full 20 µs: Laplace pressure, spurious velocity.
+(g) The static droplet (flow/capillary_cases.py) for its full 20 µs at D/Δx = 10, 14, 20: Laplace pressure, spurious velocity.
 (h) One flow step on the paper's grid (active region): seconds, pressure solve in plain-stencil sweeps,
     multiple of the bandwidth floor. (i) The active region's saving on a single track.
 (j) Melt-pool flow on a grid ladder (8, 5, 4 µm): wall time against the pool's change from the 4 µm grid
