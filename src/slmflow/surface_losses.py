@@ -19,11 +19,25 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .config import Scene
 from .materials import R_GAS, SIGMA_SB, Material, PropertyTables
 from .thermal import _lerp
+
+
+@njit(cache=True, parallel=True)
+def _face_jump_density(alpha, inv_2dx, mag):
+    """mag = |∇α'| from the mean absolute face jumps per axis (interface_density), one pass."""
+    nz, ny, nx = alpha.shape
+    for z in prange(nz):
+        for y in range(ny):
+            for x in range(nx):
+                c = alpha[z, y, x]
+                gz = (abs(alpha[z + 1, y, x] - c) if z + 1 < nz else 0.0) + (abs(c - alpha[z - 1, y, x]) if z > 0 else 0.0)
+                gy = (abs(alpha[z, y + 1, x] - c) if y + 1 < ny else 0.0) + (abs(c - alpha[z, y - 1, x]) if y > 0 else 0.0)
+                gx = (abs(alpha[z, y, x + 1] - c) if x + 1 < nx else 0.0) + (abs(c - alpha[z, y, x - 1]) if x > 0 else 0.0)
+                mag[z, y, x] = math.sqrt(gz * gz + gy * gy + gx * gx) * inv_2dx
 
 
 def interface_density(alpha: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
@@ -33,16 +47,8 @@ def interface_density(alpha: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndar
     α_{i−1}|/(2Δx); where it is not, as in a one-cell fragment of spatter or a one-cell-thick sheet, the
     central difference is 0 in the metal cell and the loss would fall on the gas beside it with weight ≈ 0,
     so nothing would cool the fragment: a 300 W track's fragment in the beam reached 20 000 K (measured)."""
-    mag2 = np.zeros_like(alpha)
-    for a in range(alpha.ndim):
-        jump = np.abs(np.diff(alpha, axis=a))
-        pad = [(0, 0)] * alpha.ndim
-        pad[a] = (1, 0)
-        lo = np.pad(jump, pad)                       # the jump across each cell's lower face (0 at a side)
-        pad[a] = (0, 1)
-        hi = np.pad(jump, pad)
-        mag2 += ((lo + hi) / (2.0 * dx)) ** 2
-    mag = np.sqrt(mag2)
+    mag = np.empty_like(alpha)
+    _face_jump_density(np.ascontiguousarray(alpha, dtype=np.float64), 0.5 / dx, mag)
     idx = np.flatnonzero(mag.ravel() > 0)
     return idx, mag.ravel()[idx].copy()
 
