@@ -217,8 +217,10 @@ def active_region_saving() -> None:
                   f"pool W×D {ds['pool_width'].values.max() * 1e6:.0f}×{ds['pool_depth'].values.max() * 1e6:.0f} µm")
 
 
-#: Cell sizes of the static droplet's grid ladder [µm]: the issue's 4 µm (D = 10 cells), then 14 and 20 cells.
-DROPLET_CELLS_UM = (4.0, 20.0 / 7.0, 2.0)
+#: Diameter of the static droplet [µm] (issue 3 §3) and the cell sizes of its grid ladder [µm]: the issue's
+#: 4 µm (D = 10 cells), then 14 and 20 cells across.
+DROPLET_D_UM = 40.0
+DROPLET_CELLS_UM = (4.0, DROPLET_D_UM / 14, DROPLET_D_UM / 20)
 
 
 def static_droplet_bench() -> None:
@@ -227,10 +229,10 @@ def static_droplet_bench() -> None:
     from slmflow.flow.capillary_cases import static_droplet
     prev = None
     for dx in DROPLET_CELLS_UM:
-        r = static_droplet(t_end_us=20.0, dx_um=dx)
+        r = static_droplet(D_um=DROPLET_D_UM, t_end_us=20.0, dx_um=dx)
         hist = r.pop("velocity_history")
         order = "" if prev is None else f", order {math.log(prev[1] / r['max_velocity_m_per_s']) / math.log(prev[0] / dx):.1f}"
-        print(f"  D = 40 µm, Δx = {dx:.2f} µm (D/Δx = {40 / dx:.0f}), 20 µs ({r['steps']} steps, {r['wall_s']:.0f} s): Laplace "
+        print(f"  D = {DROPLET_D_UM:.0f} µm, Δx = {dx:.2f} µm (D/Δx = {DROPLET_D_UM / dx:.0f}), 20 µs ({r['steps']} steps, {r['wall_s']:.0f} s): Laplace "
               f"error {r['laplace_rel_error']:+.2e} (target 2 %), max |u| {r['max_velocity_m_per_s']:.2e} m/s (target 1e-3 at "
               f"4 µm{order}), |u| at the end {hist[-1]:.2e} m/s, volume error {r['volume_rel_error']:.1e}")
         prev = (dx, r["max_velocity_m_per_s"])

@@ -17,9 +17,7 @@ from .grid import Grid, metal_fraction_plate
 from .laser import LaserSource
 from .materials import Material, PropertyTables, build_tables, load_material
 from .surface_losses import SurfaceLosses
-from .flow.lid import absorb_at_lid
 from .flow.melt_flow import MeltFlow
-from .flow.vapour import vaporize_hot_metal
 from .thermal import Conduction
 
 
@@ -136,16 +134,10 @@ class MeltModel:
                 self.flow.find_box(self.alpha, self.T)
             if self.flow.box is not None:
                 self.tally.dissipated += self.flow.step(self.alpha, self.T, h, dt)
-                tb, vol = self.tables, self.grid.cell_volume
-                if self.flow.absorbing_lid:
-                    V, E = absorb_at_lid(self.alpha, self.T, h, tb.rho_c2, tb.T0, vol)
-                    self.tally.ejected_volume += V
-                    self.tally.ejected += E
-                if self.flow.vaporize_above_K is not None:
-                    V, E = vaporize_hot_metal(self.alpha, self.T, h, tb.rho_c2, tb.T0, self.flow.vaporize_above_K, vol)
-                    self.tally.ejected_volume += V
-                    self.tally.vaporized_volume += V
-                    self.tally.ejected += E
+                V_lid, V_vapour, E = self.flow.remove_escaped_metal(self.alpha, self.T, h, self.grid.cell_volume)
+                self.tally.ejected_volume += V_lid + V_vapour
+                self.tally.vaporized_volume += V_vapour
+                self.tally.ejected += E
                 self.conduction.prepare(self.T)
                 self.losses.update(self.alpha)
         self.time += dt

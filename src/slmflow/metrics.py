@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .config import Scene, validate_scene
+from .config import UM, Scene, validate_scene
 from .diagnostics import metal_at_lid
 from .io.checkpoint import read_checkpoint
 from .laser import ScanPath
@@ -60,8 +60,8 @@ def melt_metrics(ds: xr.Dataset) -> dict:
     out["stored_J"] = float(ds["stored_energy"].values[-1])
     out["lost_J"] = float(ds["lost_energy"].values[-1])
     out["energy_balance_error"] = float(ds["balance_error"].values[-1])
-    out["ejected_volume_um3"] = float(ds.attrs.get("ejected_volume_m3", 0.0)) * 1e18   # out of an absorbing lid, or vapour
-    out["vaporized_volume_um3"] = float(ds.attrs.get("vaporized_volume_m3", 0.0)) * 1e18   # the vapour part of it
+    out["ejected_volume_um3"] = float(ds.attrs.get("ejected_volume_m3", 0.0)) / UM ** 3   # out of an absorbing lid, or vapour
+    out["vaporized_volume_um3"] = float(ds.attrs.get("vaporized_volume_m3", 0.0)) / UM ** 3   # the vapour part of it
     out["wall_s"] = float(ds.attrs["wall_time_s"])
     out["cells"] = int(ds.attrs["cells"])
     out["steps"] = int(ds.attrs["steps"])

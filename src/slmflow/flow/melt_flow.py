@@ -21,8 +21,10 @@ from ..errors import NumericalError
 from ..materials import Material, PropertyTables
 from .active_region import active_box, face_slices
 from .energy_advection import temperature_of
+from .lid import absorb_at_lid
 from .projection import zero_walls
 from .solver import Energy, FlowProperties, FlowSolver, FlowState, FlowTerms
+from .vapour import vaporize_hot_metal
 
 #: α1 may leave [0, 1] by this much (round-off of the split VOF) before a step counts as failed.
 ALPHA_BOUND_TOL = 1e-8
@@ -74,6 +76,23 @@ class MeltFlow:
         if self.box is None:
             return {}
         return self.solver.limits(self.state)
+
+    def remove_escaped_metal(self, alpha: np.ndarray, T: np.ndarray, h: np.ndarray,
+                             cell_volume: float) -> tuple[float, float, float]:
+        """After a step: metal in the top layer leaves through an absorbing lid (lid.py), metal above
+        flow.vaporize_above_K as vapour (vapour.py; the whole grid is searched: a fragment the flow left outside
+        the current box still sits in the beam).
+        α1 and h are updated in place. Returns the volumes [m³] that left through the lid and as vapour, and
+        the enthalpy [J] that left with them."""
+        V_lid = V_vapour = E = 0.0
+        rho_c2, T0 = self.tables.rho_c2, self.tables.T0
+        if self.absorbing_lid:
+            V_lid, E_lid = absorb_at_lid(alpha, T, h, rho_c2, T0, cell_volume)
+            E += E_lid
+        if self.vaporize_above_K is not None:
+            V_vapour, E_vapour = vaporize_hot_metal(alpha, T, h, rho_c2, T0, self.vaporize_above_K, cell_volume)
+            E += E_vapour
+        return V_lid, V_vapour, E
 
     def step(self, alpha: np.ndarray, T: np.ndarray, h: np.ndarray, dt: float) -> float:
         """One flow step on the current box (find_box first); α1, h and T updated in place. Returns the
