@@ -13,6 +13,7 @@ import numpy as np
 from ..materials import load_material
 from .curvature import curvature
 from .plic import volume_fraction_of
+from .projection import face_mean
 from .solver import FlowProperties, FlowSolver, FlowState, FlowTerms
 
 #: Fraction of the solver's stable step used.
@@ -43,12 +44,19 @@ def _capillary_solver(material: str, h: float, curvature_of=curvature, pressure_
     return FlowSolver(props, terms, h, pressure_tol=pressure_tol, curvature_of=curvature_of), mat
 
 
+def droplet_velocity(f: np.ndarray, U) -> float:
+    """|mean velocity of the metal| [m/s]: each face component weighted by the face's metal fraction."""
+    fa = face_mean(f)
+    return float(np.sqrt(sum(((fa[a] * U[a]).sum() / fa[a].sum()) ** 2 for a in range(3))))
+
+
 def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.0, box_diameters: float = 2.4,
                    material: str = "Ti6Al4V", exact_curvature: bool = False) -> dict:
     """A droplet of diameter D at rest in the gas (ρ 4420 : 1 for Ti-6Al-4V), centred off the grid's
     symmetry, started from the pressure that balances its surface tension (FlowSolver.balance_pressure)
     and run for t_end. Returns the Laplace pressure (mean p inside r < R − 2Δx minus outside r > R + 2Δx)
-    against 2σ/R, the largest velocity seen (the spurious currents), the largest divergence a projection
+    against 2σ/R, the largest velocity seen (the spurious currents), the largest mean velocity of the metal
+    (the droplet's drift: the momentum a net capillary force would give it), the largest divergence a projection
     left, the volume error and the cost.
     exact_curvature puts κ = 2/R in every cut cell instead of the height-function estimate (isolates the
     force balance from the curvature error)."""
@@ -69,7 +77,7 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     T = np.full(f.shape, mat.liquidus_K + SUPERHEAT_K)
     st = FlowState.zeros(f.shape)
     solver.balance_pressure(st, f, T)
-    t, t_end, steps, iters, history, max_div = 0.0, t_end_us * 1e-6, 0, 0, [], 0.0
+    t, t_end, steps, iters, history, max_div, drift = 0.0, t_end_us * 1e-6, 0, 0, [], 0.0, 0.0
     t0 = time.perf_counter()
     while t < t_end * (1 - 1e-12):
         dt = STEP_SAFETY * solver.stable_dt(st)
@@ -80,12 +88,13 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
         iters += solver.stats["pressure_iterations"]
         max_div = max(max_div, solver.stats["max_divergence_per_s"])
         history.append(solver.umax)
+        drift = max(drift, droplet_velocity(f, st.U))
     wall = time.perf_counter() - t0
     X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
     r = r_of(X, Y, Z)
     dp = float(st.p[r < R - 2 * h].mean() - st.p[r > R + 2 * h].mean())
     return {"laplace_Pa": dp, "laplace_exact_Pa": 2 * sigma / R, "laplace_rel_error": dp / (2 * sigma / R) - 1,
-            "max_velocity_m_per_s": max(history), "volume_rel_error": float(abs(f.sum() - vol0) / vol0),
+            "max_velocity_m_per_s": max(history), "max_drift_m_per_s": drift, "volume_rel_error": float(abs(f.sum() - vol0) / vol0),
             "max_divergence_per_s": max_div, "steps": steps, "dt_s": t_end / steps,
             "pressure_iterations_per_step": iters / steps, "wall_s": wall, "cells": f.size,
             "laplace_number": sigma * solver.props.rho1 * 2 * R / mat.viscosity_liquidus_Pa_s ** 2,

@@ -7,7 +7,8 @@ or a verification case's box).
 1. properties at tⁿ: ρ = α1ρ1 + (1 − α1)ρ2 and μ = α1μ1(T) + (1 − α1)μ2 (Eq. 7, 14) in the cells; face
    densities ρ_f (projection.face_density); the Darcy coefficient D (darcy.py) when physics.darcy
 2. surface forces on the faces, each only when its term is on, times 2ρ_f/(ρ1 + ρ2) (Eq. 8):
-   surface tension (balanced-force CSF, height-function κ), recoil pressure, Marangoni stress
+   surface tension (balanced-force CSF, height-function κ), Marangoni stress, recoil pressure; the net
+   capillary force (surface tension + Marangoni) on a free body of metal is removed (surface_tension.py)
 3. predictor right-hand side r = ρ_f uⁿ/Δt + ρ_f g + F − ∇pⁿ (uⁿ already advected: step 6 of the step before)
 4. implicit viscous stress and Darcy damping: (ρ_f/Δt + D_f) u* − ∇·(μ(∇u* + ∇u*ᵀ)) = r (viscosity.py)
 5. projection: ∇·(β∇φ) = ∇·u*/Δt with β = 1/(ρ_f + Δt D_f) (multigrid.py); uⁿ⁺¹ = u* − Δt β∇φ,
@@ -42,7 +43,7 @@ from .momentum_advection import advection_dt, momentum_sweep
 from .multigrid import PressureSolver
 from .projection import correct, divergence, face_density, face_mean, zero_walls
 from .recoil import recoil_face_forces
-from .surface_tension import capillary_dt, csf_face_forces
+from .surface_tension import capillary_dt, csf_face_forces, remove_net_force
 from .viscosity import VISCOUS_TOL, ViscousSolve
 from .vof import MAX_SWEEP_COURANT, VOFAdvection
 
@@ -120,6 +121,7 @@ class FlowSolver:
         self._vof: dict[tuple, VOFAdvection] = {}
         self.sweeps = 0
         self.force_accel = 0.0
+        self.free_bodies = 0
         self.umax = 0.0
         self.stats: dict[str, float] = {}
 
@@ -159,14 +161,18 @@ class FlowSolver:
             csf_face_forces(f, kappa, pr.sigma, h, *Fs)
             for a in range(3):
                 F[a] += Fs[a]
-        if tm.recoil:
-            for a, Fr in enumerate(recoil_face_forces(f, pr.recoil_of_T(T), h)):
-                F[a] += Fr
         if tm.marangoni:
             for a, Fm in enumerate(marangoni_face_forces(f, T, fm, pr.dsigma_dT, h)):
                 F[a] += Fm
+        if tm.recoil:
+            Fr = recoil_face_forces(f, pr.recoil_of_T(T), h)
         for a in range(3):
             F[a] *= 2.0 * rho_f[a] / (pr.rho1 + pr.rho2)       # Eq. 8: 2ρ/(ρ1 + ρ2)
+        if tm.surface_tension or tm.marangoni:
+            self.free_bodies = remove_net_force(F, f, rho_f)   # internal forces: no net force on a free body
+        if tm.recoil:
+            for a in range(3):
+                F[a] += Fr[a] * (2.0 * rho_f[a] / (pr.rho1 + pr.rho2))
         return F
 
     def balance_pressure(self, state: FlowState, f: np.ndarray, T: np.ndarray) -> None:
@@ -260,7 +266,7 @@ class FlowSolver:
             dissipated = float(q.sum()) * h ** 3
         self.umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in U)
         self.stats = {"viscous_iterations": visc.iterations, "pressure_iterations": ps.iterations, "vof_substeps": n_sub,
-                      "dissipated_J": dissipated, "umax": self.umax,
+                      "dissipated_J": dissipated, "umax": self.umax, "free_bodies": self.free_bodies,
                       "max_divergence_per_s": max_div}
 
 

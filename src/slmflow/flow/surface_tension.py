@@ -7,13 +7,29 @@ the interface cancels it exactly and no spurious flow is driven where κ is unif
 J. Comput. Phys. 213:141). κ_f is the mean of the two cells' height-function curvatures (curvature.py),
 or the one cut cell's. The paper's 2ρ/(ρ1 + ρ2) weighting is left to the caller (it multiplies the face
 force by the face density ratio).
+
+Momentum (remove_net_force): surface tension and Marangoni stress are internal forces of a closed interface,
+∮ (σκn + ∇_sσ) dA = 0, so they cannot move a free body of metal as a whole. The discrete CSF breaks that
+where κ is not uniform: on the static D = 40 µm droplet of issue 3 the height-function curvature leaves a net
+force of ~2e-4 of Σ|f_σ|, ~500 m/s² on the droplet, which drifted at 2.2e-2 m/s after 20 µs. For every
+connected body of metal that does not touch the box's walls (a droplet, spatter) the net capillary force is
+removed as a uniform acceleration of the body (force ∝ ρ_f on its faces), which leaves its internal force
+field otherwise as it was. Metal touching a wall (the plate, a melt pool on it) passes its net force to the
+wall, as the real one does, and is left alone.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
+from scipy import ndimage
+
+from .vof import PURE
+
+#: Neighbours that join cut cells into one body: all 26 (bodies that touch at an edge or a corner are one).
+BODY_CONNECTIVITY = np.ones((3, 3, 3), bool)
 
 
 def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
@@ -53,3 +69,33 @@ def csf_face_forces(f, kappa, sigma, h, fx, fy, fz):
                     df = f[i, j, k] - f[i, j, k - 1]
                     if df != 0.0:
                         fz[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j, k - 1]) * df
+
+
+def remove_net_force(F: list[np.ndarray], f: np.ndarray, rho_f: tuple[np.ndarray, ...]) -> int:
+    """Subtract from the capillary face forces F [N/m³] (in place) the net force of each free body of metal
+    (cells with α1 > PURE, 26-connected, none on the box's outer layer of cells), as the uniform acceleration
+    a = ΣF/Σρ_f over the faces of the body (faces with a body cell on either side). Returns how many bodies
+    were corrected."""
+    labels, n = ndimage.label(f > PURE, structure=BODY_CONNECTIVITY)
+    if n == 0:
+        return 0
+    free = np.ones(n + 1, bool)
+    free[0] = False
+    for a in range(3):
+        for end in (0, -1):
+            free[np.take(labels, end, axis=a)] = False
+    if not free.any():
+        return 0
+    for a in range(3):
+        pad = [(0, 0)] * 3
+        pad[a] = (1, 1)
+        lab = np.pad(labels, pad)
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[a], hi[a] = slice(0, -1), slice(1, None)
+        face = np.maximum(lab[tuple(lo)], lab[tuple(hi)]).ravel()   # a face touches at most one body
+        net = np.bincount(face, weights=F[a].ravel(), minlength=n + 1)
+        mass = np.bincount(face, weights=rho_f[a].ravel(), minlength=n + 1)
+        accel = np.where(free, net / np.where(mass > 0, mass, 1.0), 0.0)
+        F[a] -= (accel[face] * rho_f[a].ravel()).reshape(F[a].shape)
+    return int(free.sum())
