@@ -14,6 +14,15 @@ import types
 
 from numba import njit
 
+#: Arrays smaller than this run a kernel's serial twin; from this size on, its parallel code. Measured on
+#: 2 cores: the parallel code is faster per cell at every size down to ~10³ cells, one thread included
+#: (red–black smoother on 12×10×10: 7.8 ns a cell on one thread, 14.6 for the serial twin; the residual
+#: 9.2 against 34.9; a bare 7-point stencil on two arrays runs as fast either way, so the likely cause is
+#: that the serial loop over many arrays that may alias is not vectorised); below ~10³ cells the
+#: parallel launch (~3 µs) costs more. A 150 W flow track at 10 µm ran in
+#: 53.3 s with the threshold at 32768 and 40.4 s at 1024 (57.0 and 49.0 s on one thread).
+PARALLEL_MIN_SIZE = 1024
+
 #: Suffix of the serial twin's qualified name (and so of its cache files).
 SERIAL_SUFFIX = "_serial"
 

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..jit import serial_copy
+from ..jit import PARALLEL_MIN_SIZE, serial_copy
 from .projection import FRAMES
 
 
@@ -107,8 +107,8 @@ def _cross_sweep(u, u0, rho, M, D):
                 rho[i, j, k] = r_new
 
 
-#: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
-PARALLEL_MIN_FACES = 32768
+#: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
+PARALLEL_MIN_FACES = PARALLEL_MIN_SIZE
 
 _own_sweep_serial = serial_copy(_own_sweep)
 _cross_sweep_serial = serial_copy(_cross_sweep)

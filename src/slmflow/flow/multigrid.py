@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from ..jit import serial_copy
+from ..jit import PARALLEL_MIN_SIZE, serial_copy
 
 #: Grids with at most this many cells are solved directly.
 COARSEST_CELLS = 64
@@ -223,10 +223,8 @@ def _prolong_add(ec, e):
                 e[i, j, k] += ec[i // 2, j // 2, k // 2]
 
 
-#: Grids smaller than this run the serial copies of the kernels: on 2 cores the parallel ones are slower
-#: on a coarse level or a small active region (the flow step on a 33 k-cell box: 0.27 s with the
-#: threshold at 4096 cells, 0.09 s at 32768; bench (h)).
-PARALLEL_MIN_CELLS = 32768
+#: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
+PARALLEL_MIN_CELLS = PARALLEL_MIN_SIZE
 _operator_serial = serial_copy(_operator)
 _rbgs_serial = serial_copy(_rbgs)
 _prolong_serial = serial_copy(_prolong_add)

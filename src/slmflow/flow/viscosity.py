@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..jit import serial_copy
+from ..jit import PARALLEL_MIN_SIZE, serial_copy
 from .multigrid import _direction, _direction_serial, _dot, _dot_serial
 from .projection import FRAMES
 
@@ -121,8 +121,8 @@ def stress_diagonal(mu, Eab, Eac, diag, inv_h2, out):
                 out[i, j, k] = d
 
 
-#: Below this many faces the serial copies run (a parallel launch costs more than a small box's work).
-PARALLEL_MIN_FACES = 32768
+#: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
+PARALLEL_MIN_FACES = PARALLEL_MIN_SIZE
 _stress_apply_serial = serial_copy(stress_apply)
 _stress_diagonal_serial = serial_copy(stress_diagonal)
 
