@@ -19,13 +19,14 @@ def snakemake(*args, cwd=ROOT):
 
 
 def test_dry_run_of_every_shipped_study(tmp_path):
-    for study in ("config/studies/demo.yaml", "config/studies/paper_single_track.yaml",
-                  "config/studies/bare_plate_flow.yaml"):
+    studies = sorted((ROOT / "config" / "studies").glob("*.yaml"))
+    assert len(studies) >= 5
+    for study in studies:
         r = snakemake("-n", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
-                      "--config", f"study={ROOT / study}")
-        assert r.returncode == 0, r.stderr + r.stdout
+                      "--config", f"study={study}")
+        assert r.returncode == 0, study.name + ": " + r.stderr + r.stdout
         assert "melt" in r.stdout
-        if "demo" in study:   # the demo's powder section adds pack → layer01, their figures and the table
+        if study.stem == "demo":   # the demo's powder section adds pack → layer01, their figures and the table
             for rule in ("pack", "layer", "bed_figure", "powder_table"):
                 assert f"rule {rule}:" in r.stdout or f"\n{rule} " in r.stdout, rule
 
