@@ -234,7 +234,8 @@ def static_droplet_bench() -> None:
         order = "" if prev is None else f", order {math.log(prev[1] / r['max_velocity_m_per_s']) / math.log(prev[0] / dx):.1f}"
         print(f"  D = {DROPLET_D_UM:.0f} µm, Δx = {dx:.2f} µm (D/Δx = {DROPLET_D_UM / dx:.0f}), 20 µs ({r['steps']} steps, {r['wall_s']:.0f} s): Laplace "
               f"error {r['laplace_rel_error']:+.2e} (target 2 %), max |u| {r['max_velocity_m_per_s']:.2e} m/s (target 1e-3 at "
-              f"4 µm{order}), |u| at the end {hist[-1]:.2e} m/s, volume error {r['volume_rel_error']:.1e}")
+              f"4 µm{order}), |u| at the end {hist[-1]:.2e} m/s, the droplet's mean velocity ≤ {r['max_drift_m_per_s']:.1e} "
+              f"m/s, volume error {r['volume_rel_error']:.1e}")
         prev = (dx, r["max_velocity_m_per_s"])
 
 

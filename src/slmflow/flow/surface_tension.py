@@ -75,7 +75,7 @@ def remove_net_force(F: list[np.ndarray], f: np.ndarray, rho_f: tuple[np.ndarray
     """Subtract from the capillary face forces F [N/m³] (in place) the net force of each free body of metal
     (cells with α1 > PURE, 26-connected, none on the box's outer layer of cells), as the uniform acceleration
     a = ΣF/Σρ_f over the faces of the body (faces with a body cell on either side). Returns how many bodies
-    were corrected."""
+    were corrected. Only the free bodies' bounding boxes are visited after the labelling."""
     labels, n = ndimage.label(f > PURE, structure=BODY_CONNECTIVITY)
     if n == 0:
         return 0
@@ -84,18 +84,16 @@ def remove_net_force(F: list[np.ndarray], f: np.ndarray, rho_f: tuple[np.ndarray
     for a in range(3):
         for end in (0, -1):
             free[np.take(labels, end, axis=a)] = False
-    if not free.any():
-        return 0
-    for a in range(3):
-        pad = [(0, 0)] * 3
-        pad[a] = (1, 1)
-        lab = np.pad(labels, pad)
-        lo = [slice(None)] * 3
-        hi = [slice(None)] * 3
-        lo[a], hi[a] = slice(0, -1), slice(1, None)
-        face = np.maximum(lab[tuple(lo)], lab[tuple(hi)]).ravel()   # a face touches at most one body
-        net = np.bincount(face, weights=F[a].ravel(), minlength=n + 1)
-        mass = np.bincount(face, weights=rho_f[a].ravel(), minlength=n + 1)
-        accel = np.where(free, net / np.where(mass > 0, mass, 1.0), 0.0)
-        F[a] -= (accel[face] * rho_f[a].ravel()).reshape(F[a].shape)
+    boxes = ndimage.find_objects(labels)
+    for body in np.flatnonzero(free):
+        cells = boxes[body - 1]                       # a free body: 1 ≤ start, stop ≤ n − 1 on every axis
+        for a in range(3):
+            faces = list(cells)
+            faces[a] = slice(cells[a].start, cells[a].stop + 1)
+            lo, hi = list(faces), list(faces)
+            lo[a] = slice(cells[a].start - 1, cells[a].stop)
+            hi[a] = slice(cells[a].start, cells[a].stop + 1)
+            on = (labels[tuple(lo)] == body) | (labels[tuple(hi)] == body)
+            Fa, ra = F[a][tuple(faces)], rho_f[a][tuple(faces)]
+            Fa[on] -= ra[on] * (Fa[on].sum() / ra[on].sum())
     return int(free.sum())
