@@ -1,7 +1,7 @@
 """Static Ti-6Al-4V droplet of issue 3 §3 (D = 40 µm, Δx = 4 µm, ρ2 = 1 kg/m³: density ratio 4420), run by
 the melt-pool FlowSolver: the balanced-force surface tension holds the pressure jump with no flow to
 round-off when the curvature is exact, and with height-function curvature gives the Laplace pressure
-within 2 %. The issue's spurious-velocity target (≤ 1e-3 m/s over 20 µs) is not met: 3.2e-2 m/s is
+within 2 %. The issue's spurious-velocity target (≤ 1e-3 m/s over 20 µs) is not met: 2.9e-2 m/s is
 measured (it was 2.0 m/s, growing, before the height columns were extended to pure ends); the spurious-
 velocity test guards that level against the instability coming back, it does not claim the target.
 The droplet must not drift: surface tension is an internal force, and the net force the discrete curvature
@@ -12,7 +12,7 @@ import pytest
 
 from slmflow.flow.capillary_cases import static_droplet
 
-#: Guard on the spurious velocity over the full 20 µs [m/s]: 1.6 × the 3.2e-2 measured (not the issue's 1e-3).
+#: Guard on the spurious velocity over the full 20 µs [m/s]: 1.7 × the 2.92e-2 measured (not the issue's 1e-3).
 SPURIOUS_GUARD_M_PER_S = 5e-2
 #: Bound on the droplet's mean (centre-of-mass) velocity over 20 µs [m/s]: 1.4e-5 is measured with the net
 #: capillary force removed, 2.2e-2 without.
