@@ -164,15 +164,14 @@ class FlowSolver:
         if tm.marangoni:
             for a, Fm in enumerate(marangoni_face_forces(f, T, fm, pr.dsigma_dT, h)):
                 F[a] += Fm
-        if tm.recoil:
-            Fr = recoil_face_forces(f, pr.recoil_of_T(T), h)
+        weight = [2.0 * r / (pr.rho1 + pr.rho2) for r in rho_f]   # Eq. 8: 2ρ/(ρ1 + ρ2)
         for a in range(3):
-            F[a] *= 2.0 * rho_f[a] / (pr.rho1 + pr.rho2)       # Eq. 8: 2ρ/(ρ1 + ρ2)
+            F[a] *= weight[a]
         if tm.surface_tension or tm.marangoni:
             self.free_bodies = remove_net_force(F, f, rho_f)   # internal forces: no net force on a free body
         if tm.recoil:
-            for a in range(3):
-                F[a] += Fr[a] * (2.0 * rho_f[a] / (pr.rho1 + pr.rho2))
+            for a, Fr in enumerate(recoil_face_forces(f, pr.recoil_of_T(T), h)):
+                F[a] += Fr * weight[a]
         return F
 
     def balance_pressure(self, state: FlowState, f: np.ndarray, T: np.ndarray) -> None:
