@@ -13,11 +13,19 @@ h_yy, h_xy their central differences (cell units),
     κ = −[h_xx (1 + h_y²) + h_yy (1 + h_x²) − 2 h_xy h_x h_y] / [Δ (1 + h_x² + h_y²)^{3/2}],
 
 the same expression whichever side of the interface the metal is on. Where the axis closest to the normal
-has an unusable column the next closest is tried; where none works κ is the mean of the neighbouring cut
-cells' values, over FILL_PASSES passes (then 0, and the count is returned so a caller can see it). On a
-sphere of 10 cells the fill covers about half of the cut cells, those with normals near the diagonals,
-whose columns cannot reach a full cell; a truncated column there (the earlier rule, ends merely on either
-side of ½) read κ 12 % low, and that error grew the static droplet's spurious currents to 2 m/s.
+has an unusable column the next closest is tried; where none works κ is the mean of the valid values of
+the cut cells within FILL_RADIUS cells (the 5×5×5 block), over FILL_PASSES passes (then 0, and the count
+is returned so a caller can see it). On a sphere of 10 cells the fill covers about half of the cut cells
+(210 of 457), those with normals near the diagonals, whose columns cannot reach a full cell; a truncated
+column there (the earlier rule, ends merely on either side of ½) read κ 12 % low, and that error grew the
+static droplet's spurious currents to 2 m/s.
+
+Why the fill reaches two cells: a bulge of a filled cell raises the off-centre heights of its neighbours'
+stencils, which lowers their κ, and so the filled cell's own κ; over the 3×3×3 block that anti-restoring
+share was large enough to make the static droplet (D = 10 cells) unstable: its spurious velocity grew
+e-fold every ~6 µs from 10 µs on, to 100 m/s at 75 µs. Over the 5×5×5 block the filled cell's response is
+diluted by the cells whose stencils do not reach it, and the spurious velocity decays instead (1.6e-2 m/s
+at 1 µs, 1.5e-3 at 18 µs, 1.5e-4 at 57 µs).
 In a one-cell-thick slab the transverse direction contributes nothing, giving the 2-D curvature.
 """
 
@@ -39,8 +47,10 @@ COLUMN_MAX = 5
 #: A column end is pure metal (gas) when its fraction is within this of 1 (0): the height it gives is
 #: then exact to this many cells.
 END_PURE = 1e-6
-#: Neighbour-mean passes that fill the cut cells without valid heights.
+#: Neighbour-mean passes that fill the cut cells without valid heights, each over the cut cells within
+#: FILL_RADIUS cells (a 5×5×5 block): over the 3×3×3 block the static droplet went unstable (see above).
 FILL_PASSES = 2
+FILL_RADIUS = 2
 
 
 @njit(cache=True)
@@ -116,9 +126,9 @@ def curvature(f, h, kappa):
                         continue
                     s = 0.0
                     n = 0
-                    for a in range(max(i - 1, 0), min(i + 2, nx)):
-                        for b in range(max(j - 1, 0), min(j + 2, ny)):
-                            for c in range(max(k - 1, 0), min(k + 2, nz)):
+                    for a in range(max(i - FILL_RADIUS, 0), min(i + FILL_RADIUS + 1, nx)):
+                        for b in range(max(j - FILL_RADIUS, 0), min(j + FILL_RADIUS + 1, ny)):
+                            for c in range(max(k - FILL_RADIUS, 0), min(k + FILL_RADIUS + 1, nz)):
                                 v = kappa[a, b, c]
                                 if cut[a, b, c] and not math.isnan(v):
                                     s += v
