@@ -46,7 +46,7 @@ def test_curvature_error_falls_with_resolution():
 def test_curvature_is_uniform_on_a_small_sphere():
     """What drives spurious currents is κ's spread over the interface, not its mean (a uniform error only
     shifts the pressure). On D = 10 cells columns truncated before a pure end gave a spread of 2.0 %
-    (−12 % near the diagonals); with pure ends and neighbour fill it is 0.19 %."""
+    (−12 % near the diagonals); with pure ends and the fill over the 5×5×5 block it is 0.15 %."""
     mean, rms, _ = kappa_errors(10, 3)
     spread = (rms ** 2 - mean ** 2) ** 0.5
     print(f"3-D, D = 10 cells: κ spread about its mean {spread:.2e}")
