@@ -115,7 +115,7 @@ def curvature(f, h, kappa):
                     if not math.isnan(kd):
                         kappa[i, j, k] = kd
                         break
-    # cut cells without heights of their own: the mean of their valid 3×3×3 neighbours, and where there
+    # cut cells without heights of their own: the mean of the valid cut cells within FILL_RADIUS, and where there
     # are none, after FILL_PASSES, of the neighbours filled in the pass before
     for _ in range(FILL_PASSES):
         fill = kappa.copy()
