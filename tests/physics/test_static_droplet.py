@@ -21,8 +21,8 @@ SPURIOUS_GUARD_M_PER_S = 3e-2
 #: peak, stays below DECAY_BOUND (measured ~0.1; 1.0 while the droplet was unstable, its peak at the end).
 DECAY_WINDOW = 0.1
 DECAY_BOUND = 0.25
-#: Bound on the droplet's mean (centre-of-mass) velocity over 20 µs [m/s]: 1.4e-5 is measured with the net
-#: capillary force removed, 2.2e-2 without.
+#: Bound on the droplet's mean (centre-of-mass) velocity over 20 µs [m/s]: 6.6e-7 is measured with the net
+#: capillary force removed (1.4e-5 with the 3×3×3 curvature fill), 2.2e-2 without.
 DRIFT_BOUND_M_PER_S = 1e-4
 
 

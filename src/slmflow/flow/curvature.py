@@ -47,9 +47,10 @@ COLUMN_MAX = 5
 #: A column end is pure metal (gas) when its fraction is within this of 1 (0): the height it gives is
 #: then exact to this many cells.
 END_PURE = 1e-6
-#: Neighbour-mean passes that fill the cut cells without valid heights, each over the cut cells within
-#: FILL_RADIUS cells (a 5×5×5 block): over the 3×3×3 block the static droplet went unstable (see above).
+#: Neighbour-mean passes that fill the cut cells without valid heights.
 FILL_PASSES = 2
+#: Reach of that mean [cells]: 2 is the 5×5×5 block; over the 3×3×3 block (1) the static droplet went
+#: unstable (see above).
 FILL_RADIUS = 2
 
 
@@ -115,8 +116,8 @@ def curvature(f, h, kappa):
                     if not math.isnan(kd):
                         kappa[i, j, k] = kd
                         break
-    # cut cells without heights of their own: the mean of the valid cut cells within FILL_RADIUS, and where there
-    # are none, after FILL_PASSES, of the neighbours filled in the pass before
+    # cut cells without heights of their own: the mean of the valid cut cells within FILL_RADIUS, and
+    # where there are none, after FILL_PASSES, of the neighbours filled in the pass before
     for _ in range(FILL_PASSES):
         fill = kappa.copy()
         for i in range(nx):
