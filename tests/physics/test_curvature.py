@@ -8,6 +8,10 @@ import pytest
 from slmflow.flow.curvature import curvature
 from slmflow.flow.plic import volume_fraction_of
 
+#: Largest |κ − mean κ| / κ of any cut cell on the D = 20-cell sphere (4.9e-2 without the slope limit,
+#: 1.4e-2 with it).
+WORST_DEVIATION = 2e-2
+
 
 def kappa_errors(D: float, dim: int, metal_inside: bool = True):
     R, N = D / 2, int(D + 10)
@@ -24,13 +28,13 @@ def kappa_errors(D: float, dim: int, metal_inside: bool = True):
     k = np.empty_like(f)
     missing = curvature(f, 1.0, k)
     rel = k[~np.isnan(k)] / ((dim - 1) / R * (1 if metal_inside else -1)) - 1
-    return float(rel.mean()), float(np.sqrt(np.mean(rel ** 2))), missing
+    return float(rel.mean()), float(np.sqrt(np.mean(rel ** 2))), missing, float(np.abs(rel - rel.mean()).max())
 
 
 @pytest.mark.parametrize("dim, D", [(3, 10), (2, 25.6)])
 def test_height_function_curvature_of_circles_and_spheres(dim, D):
     for inside in (True, False):                       # a droplet and a bubble: the sign follows n
-        mean, rms, missing = kappa_errors(D, dim, inside)
+        mean, rms, missing, _ = kappa_errors(D, dim, inside)
         print(f"{dim}-D, D = {D} cells, metal {'inside' if inside else 'outside'}: mean κ error {mean:+.2e}, rms {rms:.2e}")
         assert missing == 0
         assert abs(mean) <= 0.02
@@ -47,7 +51,18 @@ def test_curvature_is_uniform_on_a_small_sphere():
     """What drives spurious currents is κ's spread over the interface, not its mean (a uniform error only
     shifts the pressure). On D = 10 cells columns truncated before a pure end gave a spread of 2.0 %
     (−12 % near the diagonals); with pure ends and the fill over the 5×5×5 block it is 0.15 %."""
-    mean, rms, _ = kappa_errors(10, 3)
+    mean, rms, _, _ = kappa_errors(10, 3)
     spread = (rms ** 2 - mean ** 2) ** 0.5
     print(f"3-D, D = 10 cells: κ spread about its mean {spread:.2e}")
     assert spread <= 5e-3
+
+
+def test_no_cell_is_far_off_on_a_finer_sphere():
+    """Near a body diagonal the heights' slopes reach 1 in both directions, where the 3×3 formula is off by
+    ~(3Δ/R)² (−9.8 % for exact heights at the diagonal of R = 10 cells): on D = 20 cells one cell read
+    κ 4.9 % off the mean (1.4 % now), which made the droplet's spurious currents grow with refinement.
+    Cells steeper than curvature.MAX_SLOPE2 take the fill instead."""
+    mean, _, missing, worst = kappa_errors(20, 3)
+    print(f"3-D, D = 20 cells: mean κ error {mean:+.2e}, largest deviation from the mean {worst:.2e}")
+    assert missing == 0
+    assert worst <= WORST_DEVIATION

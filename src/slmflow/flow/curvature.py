@@ -12,13 +12,17 @@ h_yy, h_xy their central differences (cell units),
 
     κ = −[h_xx (1 + h_y²) + h_yy (1 + h_x²) − 2 h_xy h_x h_y] / [Δ (1 + h_x² + h_y²)^{3/2}],
 
-the same expression whichever side of the interface the metal is on. Where the axis closest to the normal
-has an unusable column the next closest is tried; where none works κ is the mean of the valid values of
-the cut cells within FILL_RADIUS cells (the 5×5×5 block), over FILL_PASSES passes (then 0, and the count
-is returned so a caller can see it). On a sphere of 10 cells the fill covers about half of the cut cells
-(210 of 457), those with normals near the diagonals, whose columns cannot reach a full cell; a truncated
-column there (the earlier rule, ends merely on either side of ½) read κ 12 % low, and that error grew the
-static droplet's spurious currents to 2 m/s.
+the same expression whichever side of the interface the metal is on. A stencil steeper than
+h_x² + h_y² > MAX_SLOPE2 is unusable too: the central differences' truncation error grows steeply with the
+slope, and at a body diagonal (h_x = h_y = ±1) the formula reads a sphere of R = 10 cells 9.8 % low even
+from exact point heights (0.25 % on an axis); on the D = 20-cell droplet such cells, 5 % low, made the
+spurious currents grow with refinement (5.1e-2 m/s against 1.5e-2 on D = 10; 2.6e-2 with the limit).
+Where the axis closest to the normal has an unusable stencil the next closest is tried; where none works
+κ is the mean of the valid values of the cut cells within FILL_RADIUS cells (the 5×5×5 block), over
+FILL_PASSES passes (then 0, and the count is returned so a caller can see it). On a sphere of 10 cells
+the fill covers about half of the cut cells (210 of 457), those with normals near the diagonals, whose
+columns cannot reach a full cell; a truncated column there (the earlier rule, ends merely on either side
+of ½) read κ 12 % low, and that error grew the static droplet's spurious currents to 2 m/s.
 
 Why the fill reaches two cells: a bulge of a filled cell raises the off-centre heights of its neighbours'
 stencils, which lowers their κ, and so the filled cell's own κ; over the 3×3×3 block that anti-restoring
@@ -52,6 +56,13 @@ FILL_PASSES = 2
 #: Reach of that mean [cells]: 2 is the 5×5×5 block; over the 3×3×3 block (1) the static droplet went
 #: unstable (see above).
 FILL_RADIUS = 2
+#: Steepest usable height stencil, h_x² + h_y² (slopes in cells per cell). From exact point heights on a
+#: sphere of R = 10 cells the formula's error at this slope is at most 1.7 % (9.8 % at the body diagonal,
+#: h_x² + h_y² = 2). A lower limit fills more cells with their neighbours' mean: at 1.0 the D = 20-cell
+#: droplet's peak currents halve again (1.2e-2 m/s against 2.6e-2) but the filled patches flatten the l = 2
+#: oscillation's κ and slow it by 5.9 % (2.4 % at 1.2); at 0.8 and 0.9 the patches went unstable like the
+#: 3×3×3 fill (the D = 20 droplet's currents grew after ~20 and ~35 µs).
+MAX_SLOPE2 = 1.2
 
 
 @njit(cache=True)
@@ -82,6 +93,8 @@ def _height_curvature(f, i, j, k, d, inv_h, H):
     hxx = H[2, 1] - 2.0 * H[1, 1] + H[0, 1]
     hyy = H[1, 2] - 2.0 * H[1, 1] + H[1, 0]
     hxy = 0.25 * (H[2, 2] - H[2, 0] - H[0, 2] + H[0, 0])
+    if hx * hx + hy * hy > MAX_SLOPE2:
+        return math.nan
     return -(hxx * (1.0 + hy * hy) + hyy * (1.0 + hx * hx) - 2.0 * hxy * hx * hy) * inv_h / (1.0 + hx * hx + hy * hy) ** 1.5
 
 
