@@ -90,11 +90,11 @@ def _height_curvature(f, i, j, k, d, inv_h, H):
             H[a + 1, b + 1] = s + (lo + COLUMN_MAX if up else COLUMN_MAX - hi)
     hx = 0.5 * (H[2, 1] - H[0, 1])
     hy = 0.5 * (H[1, 2] - H[1, 0])
+    if hx * hx + hy * hy > MAX_SLOPE2:
+        return math.nan
     hxx = H[2, 1] - 2.0 * H[1, 1] + H[0, 1]
     hyy = H[1, 2] - 2.0 * H[1, 1] + H[1, 0]
     hxy = 0.25 * (H[2, 2] - H[2, 0] - H[0, 2] + H[0, 0])
-    if hx * hx + hy * hy > MAX_SLOPE2:
-        return math.nan
     return -(hxx * (1.0 + hy * hy) + hyy * (1.0 + hx * hx) - 2.0 * hxy * hx * hy) * inv_h / (1.0 + hx * hx + hy * hy) ** 1.5
 
 
