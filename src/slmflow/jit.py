@@ -10,6 +10,7 @@ colour pass on 180×100×55 instead of 0.97 ms, after a run whose first solve wa
 
 from __future__ import annotations
 
+import functools
 import types
 
 from numba import njit
@@ -37,3 +38,15 @@ def serial_copy(kernel):
     g.__doc__ = f.__doc__
     options = {k: v for k, v in kernel.targetoptions.items() if k not in ("parallel", "nopython")}
     return njit(cache=True, **options)(g)
+
+
+def by_size(kernel):
+    """A Python-level dispatcher of a parallel kernel: the kernel itself when its first argument has at least
+    PARALLEL_MIN_SIZE elements, its serial twin (serial_copy) below. Both are kept as .parallel, .serial."""
+    serial = serial_copy(kernel)
+
+    @functools.wraps(kernel.py_func)
+    def call(*args):
+        return (kernel if args[0].size >= PARALLEL_MIN_SIZE else serial)(*args)
+    call.parallel, call.serial = kernel, serial
+    return call

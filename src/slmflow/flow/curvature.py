@@ -38,8 +38,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from ..jit import by_size
 from .plic import _cd, mycs_normal
 from .vof import PURE
 
@@ -98,17 +99,18 @@ def _height_curvature(f, i, j, k, d, inv_h, H):
     return -(hxx * (1.0 + hy * hy) + hyy * (1.0 + hx * hx) - 2.0 * hxy * hx * hy) * inv_h / (1.0 + hx * hx + hy * hy) ** 1.5
 
 
-@njit(cache=True)
-def curvature(f, h, kappa):
+@njit(cache=True, parallel=True)
+def _curvature(f, h, kappa):
     """κ [1/m] in every cut cell of f (grid spacing h), NaN elsewhere. Returns the number of cut cells
-    whose κ came from neither their own heights nor a neighbour's (set to 0)."""
+    whose κ came from neither their own heights nor a neighbour's (set to 0). Each loop writes only its
+    own cell (the fill reads the previous pass), so the parallel and serial codes agree to the bit."""
     nx, ny, nz = f.shape
     kappa[:] = math.nan
     inv_h = 1.0 / h
     cut = np.zeros(f.shape, np.bool_)
-    H = np.empty((3, 3))
-    for i in range(nx):
-        for j in range(ny):
+    for j in prange(ny):                             # (along y: the cut cells of a plate share a few z planes)
+        H = np.empty((3, 3))                         # the stencil's heights, one per thread's plane
+        for i in range(nx):
             for k in range(nz):
                 c = f[i, j, k]
                 if c <= PURE or c >= 1.0 - PURE:
@@ -133,8 +135,8 @@ def curvature(f, h, kappa):
     # where there are none, after FILL_PASSES, of the neighbours filled in the pass before
     for _ in range(FILL_PASSES):
         fill = kappa.copy()
-        for i in range(nx):
-            for j in range(ny):
+        for j in prange(ny):
+            for i in range(nx):
                 for k in range(nz):
                     if not cut[i, j, k] or not math.isnan(kappa[i, j, k]):
                         continue
@@ -151,10 +153,13 @@ def curvature(f, h, kappa):
                         fill[i, j, k] = s / n
         kappa[:] = fill
     missing = 0
-    for i in range(nx):
-        for j in range(ny):
+    for j in prange(ny):
+        for i in range(nx):
             for k in range(nz):
                 if cut[i, j, k] and math.isnan(kappa[i, j, k]):
                     kappa[i, j, k] = 0.0
                     missing += 1
     return missing
+
+
+curvature = by_size(_curvature)

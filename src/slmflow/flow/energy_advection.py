@@ -23,21 +23,23 @@ velocity gradients); it returns the energy it adds so the caller books it.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from ..jit import by_size
 from ..thermal import invert_enthalpy
 from .viscosity import edge_viscosities
 
 
-@njit(cache=True)
-def energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
+@njit(cache=True, parallel=True)
+def _energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
     """One split sweep's energy transport along axis (U face velocities, flux the VOF's metal fluxes,
     r = Δt/Δx; T the current temperature for the face fluxes, Tn the start-of-step one for the dilation
     term); hv updated in place."""
     inv = 1.0 / dT
     n_ax = hv.shape[axis]
     E = np.zeros(U.shape)
-    for i in range(U.shape[0]):
+    for i0 in prange(U.shape[0]):
+        i = np.int64(i0)                   # signed, like j and k: (i, j, k)[axis] and q − 1 below
         for j in range(U.shape[1]):
             for k in range(U.shape[2]):
                 s = U[i, j, k] * r
@@ -60,7 +62,7 @@ def energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
                 H = H1[q] + (x - q) * (H1[q + 1] - H1[q])
                 E[i, j, k] = fm * H + (s - fm) * c2 * (Tu - T0)
     nx, ny, nz = hv.shape
-    for i in range(nx):
+    for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
                 if axis == 0:
@@ -80,12 +82,13 @@ def energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
                 hv[i, j, k] += -dE + (ci_ * H + (1.0 - ci_) * c2 * (Ti - T0)) * du * r
 
 
-@njit(cache=True)
-def temperature_of(hv, a, Tguess, H1, c2, T0, dT, T_out):
-    """T from h and α1 (the thermal model's table inversion) for every cell; returns the number off-table."""
+@njit(cache=True, parallel=True)
+def _temperature_of(hv, a, Tguess, H1, c2, T0, dT, T_out):
+    """T from h and α1 (the thermal model's table inversion) for every cell; returns the number off-table.
+    The threads share the y planes (the costly inversions are the mushy and cut cells, in a few z planes)."""
     bad = 0
-    for i in range(hv.shape[0]):
-        for j in range(hv.shape[1]):
+    for j in prange(hv.shape[1]):
+        for i in range(hv.shape[0]):
             for k in range(hv.shape[2]):
                 t = invert_enthalpy(hv[i, j, k], a[i, j, k], Tguess[i, j, k], H1, c2, T0, dT)
                 if np.isnan(t):
@@ -93,6 +96,10 @@ def temperature_of(hv, a, Tguess, H1, c2, T0, dT, T_out):
                     t = Tguess[i, j, k]
                 T_out[i, j, k] = t
     return bad
+
+
+energy_sweep = by_size(_energy_sweep)
+temperature_of = by_size(_temperature_of)
 
 
 def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float) -> np.ndarray:

@@ -12,7 +12,9 @@ velocity 0, no slip). With β = 1/ρ_f on the faces, a step is
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from ..jit import by_size
 
 
 def face_mean(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -48,21 +50,22 @@ def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarra
     return face_mean(alpha * rho1 + (1.0 - alpha) * rho2)
 
 
-@njit(cache=True)
-def divergence(u, v, w, h, out):
+@njit(cache=True, parallel=True)
+def _divergence(u, v, w, h, out):
+    """out = ∇·u at the cell centres."""
     nx, ny, nz = out.shape
-    for i in range(nx):
+    for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
                 out[i, j, k] = (u[i + 1, j, k] - u[i, j, k] + v[i, j + 1, k] - v[i, j, k] + w[i, j, k + 1] - w[i, j, k]) / h
 
 
-@njit(cache=True)
-def correct(u, v, w, p, bx, by, bz, dt, h):
+@njit(cache=True, parallel=True)
+def _correct(u, v, w, p, bx, by, bz, dt, h):
     """u −= Δt β ∂p on the interior faces (wall faces keep zero normal velocity)."""
     nx, ny, nz = p.shape
     c = dt / h
-    for i in range(nx):
+    for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
                 if i > 0:
@@ -71,3 +74,7 @@ def correct(u, v, w, p, bx, by, bz, dt, h):
                     v[i, j, k] -= c * by[i, j, k] * (p[i, j, k] - p[i, j - 1, k])
                 if k > 0:
                     w[i, j, k] -= c * bz[i, j, k] * (p[i, j, k] - p[i, j, k - 1])
+
+
+divergence = by_size(_divergence)
+correct = by_size(_correct)

@@ -23,9 +23,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 from scipy import ndimage
 
+from ..jit import by_size
 from .vof import PURE
 
 #: Neighbours that join cut cells into one body: all 26 (bodies that touch at an edge or a corner are one).
@@ -46,15 +47,15 @@ def _face_kappa(ka, kb):
     return 0.5 * (ka + kb)
 
 
-@njit(cache=True)
-def csf_face_forces(f, kappa, sigma, h, fx, fy, fz):
+@njit(cache=True, parallel=True)
+def _csf_face_forces(f, kappa, sigma, h, fx, fy, fz):
     """Force per volume [N/m³] on the interior faces (walls get 0); kappa NaN outside cut cells."""
     nx, ny, nz = f.shape
     fx[:] = 0.0
     fy[:] = 0.0
     fz[:] = 0.0
     s = sigma / h
-    for i in range(nx):
+    for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
                 if i > 0:
@@ -69,6 +70,9 @@ def csf_face_forces(f, kappa, sigma, h, fx, fy, fz):
                     df = f[i, j, k] - f[i, j, k - 1]
                     if df != 0.0:
                         fz[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j, k - 1]) * df
+
+
+csf_face_forces = by_size(_csf_face_forces)
 
 
 def remove_net_force(F: list[np.ndarray], f: np.ndarray, rho_f: tuple[np.ndarray, ...]) -> int:

@@ -22,8 +22,9 @@ Velocities live on the faces of the MAC grid: u (nx+1, ny, nz), v (nx, ny+1, nz)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from ..jit import by_size
 from .plic import mycs_normal, plane_alpha, segment_fraction
 
 #: Fractions within this of 0 or 1 are advected as uniform cells (no plane is fitted).
@@ -32,12 +33,13 @@ PURE = 1e-12
 MAX_SWEEP_COURANT = 0.5
 
 
-@njit(cache=True)
-def reconstruct(f, m, alpha):
-    """PLIC plane (m, α) of every cut cell; m[...] = 0 marks a cell advected as uniform."""
+@njit(cache=True, parallel=True)
+def _reconstruct(f, m, alpha):
+    """PLIC plane (m, α) of every cut cell; m[...] = 0 marks a cell advected as uniform. The threads share
+    the y planes: the cut cells of a plate lie in a few z planes (axis 0 of the melt stage's arrays)."""
     nx, ny, nz = f.shape
-    for i in range(nx):
-        for j in range(ny):
+    for j in prange(ny):
+        for i in range(nx):
             for k in range(nz):
                 c = f[i, j, k]
                 if c <= PURE or c >= 1.0 - PURE:
@@ -52,12 +54,14 @@ def reconstruct(f, m, alpha):
                 alpha[i, j, k] = plane_alpha(mx, my, mz, c)
 
 
-@njit(cache=True)
-def _sweep(f, c, U, axis, r, m, alpha, flux):
-    """One split sweep along axis with face velocities U and r = Δt/Δx; f updated in place."""
+@njit(cache=True, parallel=True)
+def _sweep_kernel(f, c, U, axis, r, m, alpha, flux):
+    """One split sweep along axis with face velocities U and r = Δt/Δx; f updated in place (the face
+    fluxes first, then the cells: each loop writes only its own face or cell)."""
     nx, ny, nz = f.shape
     n_ax = f.shape[axis]
-    for i in range(U.shape[0]):
+    for i0 in prange(U.shape[0]):
+        i = np.int64(i0)                   # signed, like j and k: (i, j, k)[axis] and q − 1 below
         for j in range(U.shape[1]):
             for k in range(U.shape[2]):
                 s = U[i, j, k] * r
@@ -84,7 +88,7 @@ def _sweep(f, c, U, axis, r, m, alpha, flux):
                 else:
                     frac = segment_fraction(mx, my, mz, alpha[ci, cj, ck], axis, 0.0, -s)
                 flux[i, j, k] = frac * s
-    for i in range(nx):
+    for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
                 if axis == 0:
@@ -97,6 +101,10 @@ def _sweep(f, c, U, axis, r, m, alpha, flux):
                     df = flux[i, j, k + 1] - flux[i, j, k]
                     du = U[i, j, k + 1] - U[i, j, k]
                 f[i, j, k] += -df + c[i, j, k] * du * r
+
+
+reconstruct = by_size(_reconstruct)
+_sweep = by_size(_sweep_kernel)
 
 
 class VOFAdvection:

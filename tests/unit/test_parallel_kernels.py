@@ -1,0 +1,83 @@
+"""The flow kernels that run in parallel above jit.PARALLEL_MIN_SIZE cells (jit.by_size) give the same
+result as their serial twins to the bit: each loop writes only its own cell or face, so the threads
+cannot change what any cell sees. Checked on a melt-pool-like field: a wavy plate surface with a
+droplet above it, so that cut cells, pure cells and steep interface cells are all present, and a
+random velocity field; every kernel runs on copies of the same inputs both ways."""
+
+import numpy as np
+import pytest
+
+from slmflow.flow.curvature import curvature
+from slmflow.flow.energy_advection import energy_sweep, temperature_of
+from slmflow.flow.plic import volume_fraction_of
+from slmflow.flow.projection import correct, divergence
+from slmflow.flow.surface_tension import csf_face_forces
+from slmflow.flow.vof import _sweep, reconstruct
+from slmflow.jit import PARALLEL_MIN_SIZE
+
+SHAPE = (18, 22, 26)          # (z, y, x): 10 296 cells, above the parallel threshold
+
+
+def _scene():
+    z, y, x = ((np.arange(n) + 0.5) for n in SHAPE)
+
+    def phi(Z, Y, X):
+        plate = 7.3 + 1.5 * np.sin(0.4 * X) * np.cos(0.3 * Y) - Z
+        drop = 3.6 - np.sqrt((Z - 13.2) ** 2 + (Y - 11.1) ** 2 + (X - 12.7) ** 2)
+        return np.maximum(plate / np.sqrt(1 + 0.6 ** 2 + 0.45 ** 2), drop)   # keep it 1-Lipschitz
+
+    f = volume_fraction_of(phi, 8, z, y, x, 1.0, 1.0, 1.0)
+    rng = np.random.default_rng(7)
+    U = tuple(0.2 * rng.standard_normal(tuple(n + (a == d) for a, n in enumerate(SHAPE))) for d in range(3))
+    return f, U, rng
+
+
+def _both(kernel, args, written):
+    """Run kernel.parallel and kernel.serial on copies of args; return both results and written arrays."""
+    out = []
+    for fn in (kernel.parallel, kernel.serial):
+        a = [x.copy() if isinstance(x, np.ndarray) else x for x in args]
+        r = fn(*a)
+        out.append((r, [a[i] for i in written]))
+    return out
+
+
+def _assert_same(pair):
+    (r1, w1), (r2, w2) = pair
+    assert r1 == r2 or (r1 is None and r2 is None)
+    for a, b in zip(w1, w2):
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_scene_is_large_enough_to_run_in_parallel():
+    assert np.prod(SHAPE) >= PARALLEL_MIN_SIZE
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_vof_and_energy_sweeps_agree_with_their_serial_twins(axis):
+    f, U, rng = _scene()
+    m, alpha = np.zeros(SHAPE + (3,)), np.zeros(SHAPE)
+    _assert_same(_both(reconstruct, (f, m, alpha), (1, 2)))
+    reconstruct(f, m, alpha)
+    c = (f > 0.5).astype(float)
+    flux = np.zeros(U[axis].shape)
+    _assert_same(_both(_sweep, (f, c, U[axis], axis, 0.3, m, alpha, flux), (0, 7)))
+    _sweep(f.copy(), c, U[axis], axis, 0.3, m, alpha, flux)
+    T = 1500 + 800 * rng.random(SHAPE)
+    H1 = np.linspace(0.0, 2e10, 500)
+    hv = f * np.interp(T, 300 + 10 * np.arange(500), H1) + (1 - f) * 1164.0 * (T - 300)
+    _assert_same(_both(energy_sweep, (hv, T, T, c, U[axis], flux, axis, 0.3, H1, 1164.0, 300.0, 10.0), (0,)))
+    _assert_same(_both(temperature_of, (hv, f, T, H1, 1164.0, 300.0, 10.0, np.empty(SHAPE)), (7,)))
+
+
+def test_curvature_surface_force_and_projection_agree_with_their_serial_twins():
+    f, U, rng = _scene()
+    pair = _both(curvature, (f, 1.0, np.empty(SHAPE)), (2,))
+    _assert_same(pair)
+    kappa = pair[0][1][0]
+    assert np.isfinite(kappa).sum() > 500                  # the scene has many cut cells
+    Fs = [np.empty(u.shape) for u in U]
+    _assert_same(_both(csf_face_forces, (f, kappa, 1.5, 1.0, *Fs), (4, 5, 6)))
+    _assert_same(_both(divergence, (*U, 1.0, np.empty(SHAPE)), (4,)))
+    beta = tuple(1.0 / (1 + 4419 * rng.random(u.shape)) for u in U)
+    _assert_same(_both(correct, (*U, rng.standard_normal(SHAPE), *beta, 1e-7, 4e-6), (0, 1, 2)))
