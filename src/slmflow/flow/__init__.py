@@ -2,5 +2,6 @@
 viscosity with Darcy damping (viscosity.py, darcy.py), momentum advection (momentum_advection.py), surface
 tension (surface_tension.py, curvature.py), Marangoni (marangoni.py), recoil (recoil.py), the pressure
 solve (multigrid.py, projection.py), VOF advection (vof.py, plic.py) and the energy it carries
-(energy_advection.py); melt_flow.py runs it on the melt stage's active region (active_region.py);
-verification drivers in vof_cases.py and capillary_cases.py."""
+(energy_advection.py); melt_flow.py runs it on the melt stage's active region (active_region.py),
+with metal leaving as gas through an absorbing lid (lid.py) or as vapour (vapour.py; both by
+metal_removal.py); verification drivers in vof_cases.py and capillary_cases.py."""

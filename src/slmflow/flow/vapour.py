@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lid import metal_to_gas
+from .metal_removal import metal_to_gas
 
 
 def vaporize_hot_metal(alpha: np.ndarray, T: np.ndarray, h: np.ndarray, rho_c2: float, T0: float, T_vapour: float,
