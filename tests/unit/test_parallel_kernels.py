@@ -81,3 +81,17 @@ def test_curvature_surface_force_and_projection_agree_with_their_serial_twins():
     _assert_same(_both(divergence, (*U, 1.0, np.empty(SHAPE)), (4,)))
     beta = tuple(1.0 / (1 + 4419 * rng.random(u.shape)) for u in U)
     _assert_same(_both(correct, (*U, rng.standard_normal(SHAPE), *beta, 1e-7, 4e-6), (0, 1, 2)))
+
+
+def test_dissipation_kernels_agree_with_their_serial_twins():
+    from slmflow.flow.energy_advection import _normal_heat_by_size as normal, _shear_heat_by_size as shear
+    from slmflow.flow.viscosity import _edge_harmonic_by_size as edge
+    f, U, rng = _scene()
+    mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        E = np.empty(tuple(n + (ax in (a, b)) for ax, n in enumerate(SHAPE)))
+        pair = _both(edge, (mu, a, b, E), (3,))
+        _assert_same(pair)
+        E = pair[0][1][0]
+        _assert_same(_both(shear, (U[a], U[b], E, a, b, 4e-6, np.empty_like(E), rng.random(SHAPE)), (6,)))
+    _assert_same(_both(normal, (*U, mu, 4e-6, np.empty(SHAPE)), (5,)))

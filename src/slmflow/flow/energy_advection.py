@@ -102,35 +102,71 @@ energy_sweep = by_size(_energy_sweep)
 temperature_of = by_size(_temperature_of)
 
 
-def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float) -> np.ndarray:
+@njit(cache=True, parallel=True)
+def _normal_heat(u, v, w, mu, h, phi):
+    """phi = Σ_a 2μ (∂_a u_a)² from each cell's two faces."""
+    nx, ny, nz = mu.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                du = (u[i + 1, j, k] - u[i, j, k]) / h
+                dv = (v[i, j + 1, k] - v[i, j, k]) / h
+                dw = (w[i, j, k + 1] - w[i, j, k]) / h
+                m2 = 2.0 * mu[i, j, k]
+                phi[i, j, k] = (m2 * (du * du) + m2 * (dv * dv)) + m2 * (dw * dw)
+
+
+@njit(cache=True, parallel=True)
+def _shear_heat(ua, ub, Eab, a, b, h, e, phi):
+    """For the edges of the axis pair (a, b): e = μ_e s² on every edge, s = ∂_b u_a + ∂_a u_b with the
+    no-slip ghost −u past a wall; then phi += ¼ of the four edges round each cell. Eab and e have the
+    cells' shape +1 along a and b."""
+    ax0, ax1, ax2 = int(a == 0), int(a == 1), int(a == 2)      # unit steps along a ...
+    bx0, bx1, bx2 = int(b == 0), int(b == 1), int(b == 2)      # ... and along b
+    na, nb = phi.shape[a], phi.shape[b]
+    n0, n1, n2 = e.shape
+    for p0 in prange(n0):
+        for p1 in range(n1):
+            for p2 in range(n2):
+                pa = p0 * ax0 + p1 * ax1 + p2 * ax2
+                pb = p0 * bx0 + p1 * bx1 + p2 * bx2
+                # ∂_b u_a: u_a on this edge's b-side faces, (p) and (p − b)
+                hi = ua[p0, p1, p2] if pb < nb else -ua[p0 - bx0, p1 - bx1, p2 - bx2]
+                lo = ua[p0 - bx0, p1 - bx1, p2 - bx2] if pb > 0 else -ua[p0, p1, p2]
+                s1 = (hi - lo) / h
+                # ∂_a u_b: u_b at (p) and (p − a)
+                hi = ub[p0, p1, p2] if pa < na else -ub[p0 - ax0, p1 - ax1, p2 - ax2]
+                lo = ub[p0 - ax0, p1 - ax1, p2 - ax2] if pa > 0 else -ub[p0, p1, p2]
+                s = s1 + (hi - lo) / h
+                e[p0, p1, p2] = Eab[p0, p1, p2] * s * s
+    m0, m1, m2 = phi.shape
+    for i in prange(m0):
+        for j in range(m1):
+            for k in range(m2):
+                acc = e[i, j, k] + e[i + bx0, j + bx1, k + bx2]
+                acc += e[i + ax0, j + ax1, k + ax2]
+                acc += e[i + ax0 + bx0, j + ax1 + bx1, k + ax2 + bx2]
+                phi[i, j, k] += 0.25 * acc
+
+
+_normal_heat_by_size = by_size(_normal_heat)
+_shear_heat_by_size = by_size(_shear_heat)
+
+
+def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float, E: dict | None = None) -> np.ndarray:
     """Φ [W/m³] at the cell centres, the discrete dissipation of the viscous operator (viscosity.py):
     2μ (∂_a u_a)² in each cell from its two faces, and μ_e (∂_b u_a + ∂_a u_b)² on each edge (the edge's
     harmonic μ_e, no-slip ghosts at the walls), a quarter of each edge to each of its four cells (a wall edge's
     half volume to its two). Written this way the heat equals the kinetic energy the viscous term removes;
     a cell-centred strain with the cell's μ would put a solid cell's μ = 10^7.5 Pa s on the melt's shear
-    next to it and heat that cell by 1e4 K in one step (measured)."""
-    phi = np.zeros_like(mu)
-    for a in range(3):
-        phi += 2.0 * mu * (np.diff(U[a], axis=a) / h) ** 2
-    E = edge_viscosities(mu)
+    next to it and heat that cell by 1e4 K in one step (measured). E: the edge viscosities of mu
+    (viscosity.edge_viscosities), when the caller has them already."""
+    phi = np.empty_like(mu)
+    _normal_heat_by_size(*U, mu, h, phi)
+    if E is None:
+        E = edge_viscosities(mu)
     for (a, b), Eab in E.items():
         if mu.shape[a] == 1 or mu.shape[b] == 1:
             continue                                     # a one-cell axis is a symmetry direction
-        s = _mirror_diff(U[a], b, h) + _mirror_diff(U[b], a, h)
-        e = Eab * s * s
-        acc = 0.0
-        for da in (0, 1):
-            for db in (0, 1):
-                sl = [slice(None)] * 3
-                sl[a] = slice(da, da + mu.shape[a])
-                sl[b] = slice(db, db + mu.shape[b])
-                acc = acc + e[tuple(sl)]
-        phi += 0.25 * acc
+        _shear_heat_by_size(U[a], U[b], Eab, a, b, h, np.empty_like(Eab), phi)
     return phi
-
-
-def _mirror_diff(u: np.ndarray, axis: int, h: float) -> np.ndarray:
-    """∂u/∂x_axis on the edges along a cell direction of u, with the no-slip ghost −u past each wall."""
-    first = -np.take(u, [0], axis=axis)
-    last = -np.take(u, [-1], axis=axis)
-    return np.diff(np.concatenate([first, u, last], axis=axis), axis=axis) / h

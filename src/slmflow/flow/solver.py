@@ -260,7 +260,7 @@ class FlowSolver:
         # 7. dissipation
         dissipated = 0.0
         if energy is not None:
-            q = dissipation(adv_U, mu, h) * dt
+            q = dissipation(adv_U, mu, h, visc.E) * dt      # the viscous solve's edge viscosities
             energy.hv += q
             dissipated = float(q.sum()) * h ** 3
         self.umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in U)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..jit import PARALLEL_MIN_SIZE, serial_copy
+from ..jit import PARALLEL_MIN_SIZE, by_size, serial_copy
 from .multigrid import _direction, _direction_serial, _dot, _dot_serial
 from .projection import FRAMES
 
@@ -35,21 +35,38 @@ VISCOUS_MAX_ITER = 2000
 
 
 
+@njit(cache=True, parallel=True)
+def _edge_harmonic(mu, a, b, out):
+    """out = the harmonic mean of μ over the four cells round each edge of the axis pair (a, b) (cells past a
+    wall repeat the wall cell); out has mu's shape +1 along a and b."""
+    ax0, ax1, ax2 = int(a == 0), int(a == 1), int(a == 2)
+    bx0, bx1, bx2 = int(b == 0), int(b == 1), int(b == 2)
+    n0, n1, n2 = mu.shape
+    for p0 in prange(out.shape[0]):
+        for p1 in range(out.shape[1]):
+            for p2 in range(out.shape[2]):
+                s = 0.0
+                for da in range(2):
+                    for db in range(2):
+                        # the cell (p − 1 + da along a, p − 1 + db along b), clamped into the grid
+                        i = min(max(p0 - ax0 + da * ax0 - bx0 + db * bx0, 0), n0 - 1)
+                        j = min(max(p1 - ax1 + da * ax1 - bx1 + db * bx1, 0), n1 - 1)
+                        k = min(max(p2 - ax2 + da * ax2 - bx2 + db * bx2, 0), n2 - 1)
+                        s = s + 1.0 / mu[i, j, k]
+                out[p0, p1, p2] = 4.0 / s
+
+
+_edge_harmonic_by_size = by_size(_edge_harmonic)
+
+
 def edge_viscosities(mu: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     """μ on the edges along the third axis of every axis pair (a, b), a < b: the harmonic mean of the four
     cells round the edge (cells past a wall repeat the wall cell). Shape: +1 along a and b."""
     out = {}
     for a, b in ((0, 1), (0, 2), (1, 2)):
-        pad = [(1, 1) if ax in (a, b) else (0, 0) for ax in range(3)]
-        m = np.pad(1.0 / mu, pad, mode="edge")
-        s = 0.0
-        for da in (0, 1):
-            for db in (0, 1):
-                sl = [slice(None)] * 3
-                sl[a] = slice(da, da + mu.shape[a] + 1)
-                sl[b] = slice(db, db + mu.shape[b] + 1)
-                s = s + m[tuple(sl)]
-        out[(a, b)] = 4.0 / s
+        shape = tuple(n + (ax in (a, b)) for ax, n in enumerate(mu.shape))
+        out[(a, b)] = np.empty(shape)
+        _edge_harmonic_by_size(mu, a, b, out[(a, b)])
     return out
 
 
