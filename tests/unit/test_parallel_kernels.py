@@ -84,8 +84,8 @@ def test_curvature_surface_force_and_projection_agree_with_their_serial_twins():
 
 
 def test_dissipation_kernels_agree_with_their_serial_twins():
-    from slmflow.flow.energy_advection import _normal_heat_by_size as normal, _shear_heat_by_size as shear
-    from slmflow.flow.viscosity import _edge_harmonic_by_size as edge
+    from slmflow.flow.energy_advection import _normal_heat as normal, _shear_heat as shear
+    from slmflow.flow.viscosity import _edge_harmonic as edge
     f, U, rng = _scene()
     mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
     for a, b in ((0, 1), (0, 2), (1, 2)):

@@ -100,7 +100,7 @@ def _height_curvature(f, i, j, k, d, inv_h, H):
 
 
 @njit(cache=True, parallel=True)
-def _curvature(f, h, kappa):
+def _curvature_kernel(f, h, kappa):
     """κ [1/m] in every cut cell of f (grid spacing h), NaN elsewhere. Returns the number of cut cells
     whose κ came from neither their own heights nor a neighbour's (set to 0). Each loop writes only its
     own cell (the fill reads the previous pass), so the parallel and serial codes agree to the bit."""
@@ -162,4 +162,4 @@ def _curvature(f, h, kappa):
     return missing
 
 
-curvature = by_size(_curvature)
+curvature = by_size(_curvature_kernel)

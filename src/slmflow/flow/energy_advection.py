@@ -31,7 +31,7 @@ from .viscosity import edge_viscosities
 
 
 @njit(cache=True, parallel=True)
-def _energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
+def _energy_sweep_kernel(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
     """One split sweep's energy transport along axis (U face velocities, flux the VOF's metal fluxes,
     r = Δt/Δx; T the current temperature for the face fluxes, Tn the start-of-step one for the dilation
     term); hv updated in place."""
@@ -83,7 +83,7 @@ def _energy_sweep(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
 
 
 @njit(cache=True, parallel=True)
-def _temperature_of(hv, a, Tguess, H1, c2, T0, dT, T_out):
+def _temperature_of_kernel(hv, a, Tguess, H1, c2, T0, dT, T_out):
     """T from h and α1 (the thermal model's table inversion) for every cell; returns the number off-table.
     The threads share the y planes (the costly inversions are the mushy and cut cells, in a few z planes)."""
     bad = 0
@@ -98,12 +98,12 @@ def _temperature_of(hv, a, Tguess, H1, c2, T0, dT, T_out):
     return bad
 
 
-energy_sweep = by_size(_energy_sweep)
-temperature_of = by_size(_temperature_of)
+energy_sweep = by_size(_energy_sweep_kernel)
+temperature_of = by_size(_temperature_of_kernel)
 
 
 @njit(cache=True, parallel=True)
-def _normal_heat(u, v, w, mu, h, phi):
+def _normal_heat_kernel(u, v, w, mu, h, phi):
     """phi = Σ_a 2μ (∂_a u_a)² from each cell's two faces."""
     nx, ny, nz = mu.shape
     for i in prange(nx):
@@ -117,7 +117,7 @@ def _normal_heat(u, v, w, mu, h, phi):
 
 
 @njit(cache=True, parallel=True)
-def _shear_heat(ua, ub, Eab, a, b, h, e, phi):
+def _shear_heat_kernel(ua, ub, Eab, a, b, h, e, phi):
     """For the edges of the axis pair (a, b): e = μ_e s² on every edge, s = ∂_b u_a + ∂_a u_b with the
     no-slip ghost −u past a wall; then phi += ¼ of the four edges round each cell. Eab and e have the
     cells' shape +1 along a and b."""
@@ -149,8 +149,8 @@ def _shear_heat(ua, ub, Eab, a, b, h, e, phi):
                 phi[i, j, k] += 0.25 * acc
 
 
-_normal_heat_by_size = by_size(_normal_heat)
-_shear_heat_by_size = by_size(_shear_heat)
+_normal_heat = by_size(_normal_heat_kernel)
+_shear_heat = by_size(_shear_heat_kernel)
 
 
 def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float, E: dict | None = None) -> np.ndarray:
@@ -162,11 +162,11 @@ def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float, E: dict | N
     next to it and heat that cell by 1e4 K in one step (measured). E: the edge viscosities of mu
     (viscosity.edge_viscosities), when the caller has them already."""
     phi = np.empty_like(mu)
-    _normal_heat_by_size(*U, mu, h, phi)
+    _normal_heat(*U, mu, h, phi)
     if E is None:
         E = edge_viscosities(mu)
     for (a, b), Eab in E.items():
         if mu.shape[a] == 1 or mu.shape[b] == 1:
             continue                                     # a one-cell axis is a symmetry direction
-        _shear_heat_by_size(U[a], U[b], Eab, a, b, h, np.empty_like(Eab), phi)
+        _shear_heat(U[a], U[b], Eab, a, b, h, np.empty_like(Eab), phi)
     return phi

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..jit import PARALLEL_MIN_SIZE, serial_copy
+from ..jit import by_size
 from .projection import FRAMES
 
 
@@ -48,7 +48,7 @@ def _minmod(a, b):
 
 
 @njit(cache=True, parallel=True)
-def _own_sweep(u, u0, rho, M, D):
+def _own_sweep_kernel(u, u0, rho, M, D):
     """A sweep along the component's own axis (frame axis 0): u, rho on the faces (n0+1, n1, n2), u0 the
     velocity the dilation term carries (frozen over the step), M the cells' mass fluxes on the same faces,
     D the cells' dilation terms (n0, n1, n2)."""
@@ -78,7 +78,7 @@ def _own_sweep(u, u0, rho, M, D):
 
 
 @njit(cache=True, parallel=True)
-def _cross_sweep(u, u0, rho, M, D):
+def _cross_sweep_kernel(u, u0, rho, M, D):
     """A sweep along frame axis 1 for the component of frame axis 0: u, u0, rho (n0+1, n1, n2) as in
     _own_sweep, M the cells' mass fluxes (n0, n1+1, n2), D the cells' dilation terms (n0, n1, n2)."""
     n0 = u.shape[0] - 1
@@ -107,11 +107,8 @@ def _cross_sweep(u, u0, rho, M, D):
                 rho[i, j, k] = r_new
 
 
-#: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
-PARALLEL_MIN_FACES = PARALLEL_MIN_SIZE
-
-_own_sweep_serial = serial_copy(_own_sweep)
-_cross_sweep_serial = serial_copy(_cross_sweep)
+_own_sweep = by_size(_own_sweep_kernel)
+_cross_sweep = by_size(_cross_sweep_kernel)
 
 
 def _frame(a: int, d: int) -> tuple[int, int, int]:
@@ -136,11 +133,7 @@ def momentum_sweep(U: tuple[np.ndarray, ...], U0: tuple[np.ndarray, ...], rho_f:
         perm = _frame(a, axis)
         args = (U[a].transpose(perm), U0[a].transpose(perm), rho_f[a].transpose(perm), M.transpose(perm),
                 D.transpose(perm))
-        big = U[a].size >= PARALLEL_MIN_FACES
-        if axis == a:
-            (_own_sweep if big else _own_sweep_serial)(*args)
-        else:
-            (_cross_sweep if big else _cross_sweep_serial)(*args)
+        (_own_sweep if axis == a else _cross_sweep)(*args)
 
 
 def advection_dt(U: tuple[np.ndarray, ...], h: float) -> float:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from ..jit import PARALLEL_MIN_SIZE, serial_copy
+from ..jit import PARALLEL_MIN_SIZE, by_size, serial_copy
 
 #: Grids with at most this many cells are solved directly.
 COARSEST_CELLS = 64
@@ -61,7 +61,7 @@ def _a_cell(p, gx, gy, gz, i, j, k):
 
 
 @njit(cache=True, parallel=True)
-def _operator(p, gx, gy, gz, b, out, residual):
+def _operator_kernel(p, gx, gy, gz, b, out, residual):
     """out = A p, or out = b − A p when residual (b is not read otherwise). A row's inner cells run
     without bounds tests, in the same order of operations as the tested update (so the loop vectorises
     and the result is the same to the bit); its two end cells and the outer rows take the tested one."""
@@ -123,7 +123,7 @@ def _gs_cell(p, b, gx, gy, gz, i, j, k):
 
 
 @njit(cache=True, parallel=True, fastmath=_RBGS_FAST)
-def _rbgs(p, b, gx, gy, gz, color):
+def _rbgs_kernel(p, b, gx, gy, gz, color):
     """One colour of a red–black Gauss–Seidel sweep on A p = b (a cell with no face conductance is left).
 
     A cell of one colour reads only cells of the other, which this pass does not change, so an interior
@@ -225,8 +225,11 @@ def _prolong_add(ec, e):
 
 #: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
 PARALLEL_MIN_CELLS = PARALLEL_MIN_SIZE
-_operator_serial = serial_copy(_operator)
-_rbgs_serial = serial_copy(_rbgs)
+_operator = by_size(_operator_kernel)
+_rbgs = by_size(_rbgs_kernel)
+# Chosen by hand, not by_size: the prolongation by the fine array (its second argument), and the CG vector
+# kernels once per solve (their parallel reductions sum in another order than the serial ones, and one
+# solve keeps one).
 _prolong_serial = serial_copy(_prolong_add)
 
 
@@ -238,16 +241,16 @@ _direction_serial = serial_copy(_direction)
 
 def _apply(p, g, out):
     """out = A p."""
-    (_operator if p.size >= PARALLEL_MIN_CELLS else _operator_serial)(p, *g, p, out, False)
+    _operator(p, *g, p, out, False)
 
 
 def _residual(p, b, g, out):
     """out = b − A p."""
-    (_operator if p.size >= PARALLEL_MIN_CELLS else _operator_serial)(p, *g, b, out, True)
+    _operator(p, *g, b, out, True)
 
 
 def _smooth(p, b, g, color):
-    (_rbgs if p.size >= PARALLEL_MIN_CELLS else _rbgs_serial)(p, b, *g, color)
+    _rbgs(p, b, *g, color)
 
 
 def _coarse_widths(w: np.ndarray) -> np.ndarray:

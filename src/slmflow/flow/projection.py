@@ -51,7 +51,7 @@ def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarra
 
 
 @njit(cache=True, parallel=True)
-def _divergence(u, v, w, h, out):
+def _divergence_kernel(u, v, w, h, out):
     """out = ∇·u at the cell centres."""
     nx, ny, nz = out.shape
     for i in prange(nx):
@@ -61,7 +61,7 @@ def _divergence(u, v, w, h, out):
 
 
 @njit(cache=True, parallel=True)
-def _correct(u, v, w, p, bx, by, bz, dt, h):
+def _correct_kernel(u, v, w, p, bx, by, bz, dt, h):
     """u −= Δt β ∂p on the interior faces (wall faces keep zero normal velocity)."""
     nx, ny, nz = p.shape
     c = dt / h
@@ -76,5 +76,5 @@ def _correct(u, v, w, p, bx, by, bz, dt, h):
                     w[i, j, k] -= c * bz[i, j, k] * (p[i, j, k] - p[i, j, k - 1])
 
 
-divergence = by_size(_divergence)
-correct = by_size(_correct)
+divergence = by_size(_divergence_kernel)
+correct = by_size(_correct_kernel)

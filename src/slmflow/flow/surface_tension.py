@@ -48,7 +48,7 @@ def _face_kappa(ka, kb):
 
 
 @njit(cache=True, parallel=True)
-def _csf_face_forces(f, kappa, sigma, h, fx, fy, fz):
+def _csf_face_forces_kernel(f, kappa, sigma, h, fx, fy, fz):
     """Force per volume [N/m³] on the interior faces (walls get 0); kappa NaN outside cut cells."""
     nx, ny, nz = f.shape
     fx[:] = 0.0
@@ -72,7 +72,7 @@ def _csf_face_forces(f, kappa, sigma, h, fx, fy, fz):
                         fz[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j, k - 1]) * df
 
 
-csf_face_forces = by_size(_csf_face_forces)
+csf_face_forces = by_size(_csf_face_forces_kernel)
 
 
 def remove_net_force(F: list[np.ndarray], f: np.ndarray, rho_f: tuple[np.ndarray, ...]) -> int:

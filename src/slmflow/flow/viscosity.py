@@ -36,7 +36,7 @@ VISCOUS_MAX_ITER = 2000
 
 
 @njit(cache=True, parallel=True)
-def _edge_harmonic(mu, a, b, out):
+def _edge_harmonic_kernel(mu, a, b, out):
     """out = the harmonic mean of μ over the four cells round each edge of the axis pair (a, b) (cells past a
     wall repeat the wall cell); out has mu's shape +1 along a and b."""
     ax0, ax1, ax2 = int(a == 0), int(a == 1), int(a == 2)
@@ -56,7 +56,7 @@ def _edge_harmonic(mu, a, b, out):
                 out[p0, p1, p2] = 4.0 / s
 
 
-_edge_harmonic_by_size = by_size(_edge_harmonic)
+_edge_harmonic = by_size(_edge_harmonic_kernel)
 
 
 def edge_viscosities(mu: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
@@ -66,7 +66,7 @@ def edge_viscosities(mu: np.ndarray) -> dict[tuple[int, int], np.ndarray]:
     for a, b in ((0, 1), (0, 2), (1, 2)):
         shape = tuple(n + (ax in (a, b)) for ax, n in enumerate(mu.shape))
         out[(a, b)] = np.empty(shape)
-        _edge_harmonic_by_size(mu, a, b, out[(a, b)])
+        _edge_harmonic(mu, a, b, out[(a, b)])
     return out
 
 
@@ -78,7 +78,7 @@ def _edge(E: dict, a: int, b: int) -> np.ndarray:
 # ~90 ns in a serial loop (array reference counting), far more than the arithmetic (measured).
 
 @njit(cache=True, parallel=True)
-def stress_apply(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out):
+def _stress_apply_kernel(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out):
     """out = diag·Ua − [∇·τ]_a on the interior a-faces, diag·Ua on the wall faces, in the frame where a is
     axis 0, b axis 1 and c axis 2 (the arrays are transposed views)."""
     n0 = Ua.shape[0] - 1
@@ -119,7 +119,7 @@ def stress_apply(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out):
 
 
 @njit(cache=True, parallel=True)
-def stress_diagonal(mu, Eab, Eac, diag, inv_h2, out):
+def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_h2, out):
     """The diagonal of stress_apply's operator (for the Jacobi preconditioner), same frame."""
     n0 = out.shape[0] - 1
     n1, n2 = out.shape[1], out.shape[2]
@@ -140,8 +140,8 @@ def stress_diagonal(mu, Eab, Eac, diag, inv_h2, out):
 
 #: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
 PARALLEL_MIN_FACES = PARALLEL_MIN_SIZE
-_stress_apply_serial = serial_copy(stress_apply)
-_stress_diagonal_serial = serial_copy(stress_diagonal)
+stress_apply = by_size(_stress_apply_kernel)
+stress_diagonal = by_size(_stress_diagonal_kernel)
 
 
 @njit(cache=True, parallel=True)
@@ -189,8 +189,7 @@ class ViscousSolve:
         for a in range(3):
             _, b, c = FRAMES[a]
             out = np.empty_like(diag[a])
-            kern = stress_diagonal if out.size >= PARALLEL_MIN_FACES else _stress_diagonal_serial
-            kern(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
+            stress_diagonal(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
                             _edge(self.E, a, c).transpose(FRAMES[a]), diag[a].transpose(FRAMES[a]),
                             1.0 / h ** 2, out.transpose(FRAMES[a]))
             self.inv_diag.append(1.0 / out)
@@ -202,8 +201,7 @@ class ViscousSolve:
             perm = FRAMES[a]
             Ua, Ub, Uc = _views(U, a)
             _, b, c = perm
-            kern = stress_apply if Ua.size >= PARALLEL_MIN_FACES else _stress_apply_serial
-            kern(Ua, Ub, Uc, self.mu.transpose(perm), _edge(self.E, a, b).transpose(perm),
+            stress_apply(Ua, Ub, Uc, self.mu.transpose(perm), _edge(self.E, a, b).transpose(perm),
                          _edge(self.E, a, c).transpose(perm), self.diag[a].transpose(perm), 1.0 / self.h,
                          out[a].transpose(perm))
 

@@ -34,7 +34,7 @@ MAX_SWEEP_COURANT = 0.5
 
 
 @njit(cache=True, parallel=True)
-def _reconstruct(f, m, alpha):
+def _reconstruct_kernel(f, m, alpha):
     """PLIC plane (m, α) of every cut cell; m[...] = 0 marks a cell advected as uniform. The threads share
     the y planes: the cut cells of a plate lie in a few z planes (axis 0 of the melt stage's arrays)."""
     nx, ny, nz = f.shape
@@ -103,7 +103,7 @@ def _sweep_kernel(f, c, U, axis, r, m, alpha, flux):
                 f[i, j, k] += -df + c[i, j, k] * du * r
 
 
-reconstruct = by_size(_reconstruct)
+reconstruct = by_size(_reconstruct_kernel)
 _sweep = by_size(_sweep_kernel)
 
 
