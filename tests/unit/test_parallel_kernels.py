@@ -95,3 +95,17 @@ def test_dissipation_kernels_agree_with_their_serial_twins():
         E = pair[0][1][0]
         _assert_same(_both(shear, (U[a], U[b], E, a, b, 4e-6, np.empty_like(E), rng.random(SHAPE)), (6,)))
     _assert_same(_both(normal, (*U, mu, 4e-6, np.empty(SHAPE)), (5,)))
+
+
+def test_viscous_operator_kernels_agree_with_their_serial_twins():
+    from slmflow.flow.projection import FRAMES
+    from slmflow.flow.viscosity import edge_viscosities, stress_apply
+    f, U, rng = _scene()
+    mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
+    E = edge_viscosities(mu)
+    for a in range(3):
+        _, b, c = FRAMES[a]
+        diag = rng.random(U[a].shape)
+        args = (np.empty(U[a].shape), U[a], U[b], U[c], mu, E[tuple(sorted((a, b)))], E[tuple(sorted((a, c)))],
+                diag, 2.5e5)
+        _assert_same(_both(stress_apply[a], args, (0,)))

@@ -74,48 +74,98 @@ def _edge(E: dict, a: int, b: int) -> np.ndarray:
     return E[(min(a, b), max(a, b))]
 
 
-# Stress differences are written out in the kernel, not called as a helper taking arrays: such a call costs
-# ~90 ns in a serial loop (array reference counting), far more than the arithmetic (measured).
+# Stress differences are written out in a helper inlined into the kernel (inline="always"), not called as a
+# helper taking arrays: such a call costs ~90 ns in a serial loop (array reference counting), far more than
+# the arithmetic (measured).
+
+@njit(cache=True, inline="always")
+def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z):
+    """out = diag·U_a − [∇·τ]_a on the a-face (x, y, z), diag·U_a on a wall face. Arrays in their native
+    (x, y, z) order; U_a, U_b, U_c and E_ab, E_ac in component a's frame (a, b, c) = FRAMES[a]. In frame
+    indices (i, j, k) along (a, b, c) the face force is the difference of τ_aa across the face and of τ_ab,
+    τ_ac across its edges. a is a constant where this is inlined: the unit offsets fold away."""
+    b = 1 if a == 0 else 0
+    c = 1 if a == 2 else 2
+    ax, ay, az = int(a == 0), int(a == 1), int(a == 2)
+    bx, by, bz = int(b == 0), int(b == 1), int(b == 2)
+    cx, cy, cz = int(c == 0), int(c == 1), int(c == 2)
+    i = x * ax + y * ay + z * az
+    j = x * bx + y * by + z * bz
+    k = x * cx + y * cy + z * cz
+    n0 = Ua.shape[0] * ax + Ua.shape[1] * ay + Ua.shape[2] * az - 1
+    n1 = Ua.shape[0] * bx + Ua.shape[1] * by + Ua.shape[2] * bz
+    n2 = Ua.shape[0] * cx + Ua.shape[1] * cy + Ua.shape[2] * cz
+    u0 = Ua[x, y, z]
+    if i == 0 or i == n0:
+        out[x, y, z] = diag[x, y, z] * u0
+        return
+    tn = 2.0 * (mu[x, y, z] * (Ua[x + ax, y + ay, z + az] - u0)
+                - mu[x - ax, y - ay, z - az] * (u0 - Ua[x - ax, y - ay, z - az])) * inv_h
+    tb = 0.0
+    if n1 > 1:
+        if j + 1 < n1:
+            tb += Eab[x + bx, y + by, z + bz] * ((Ua[x + bx, y + by, z + bz] - u0)
+                                                 + (Ub[x + bx, y + by, z + bz]
+                                                    - Ub[x - ax + bx, y - ay + by, z - az + bz])) * inv_h
+        else:
+            tb += Eab[x + bx, y + by, z + bz] * (-2.0 * u0) * inv_h
+        if j > 0:
+            tb -= Eab[x, y, z] * ((u0 - Ua[x - bx, y - by, z - bz])
+                                  + (Ub[x, y, z] - Ub[x - ax, y - ay, z - az])) * inv_h
+        else:
+            tb -= Eab[x, y, z] * (2.0 * u0) * inv_h
+    tp = 0.0
+    tm = 0.0
+    if n2 == 1:
+        pass
+    elif k + 1 < n2:
+        tp = Eac[x + cx, y + cy, z + cz] * ((Ua[x + cx, y + cy, z + cz] - u0)
+                                            + (Uc[x + cx, y + cy, z + cz]
+                                               - Uc[x - ax + cx, y - ay + cy, z - az + cz])) * inv_h
+    else:
+        tp = Eac[x + cx, y + cy, z + cz] * (-2.0 * u0) * inv_h
+    if n2 == 1:
+        pass
+    elif k > 0:
+        tm = Eac[x, y, z] * ((u0 - Ua[x - cx, y - cy, z - cz]) + (Uc[x, y, z] - Uc[x - ax, y - ay, z - az])) * inv_h
+    else:
+        tm = Eac[x, y, z] * (2.0 * u0) * inv_h
+    out[x, y, z] = diag[x, y, z] * u0 - (tn + tb + tp - tm) * inv_h
+
+
+# One kernel per component, each calling _stress_face with its axis as a constant, and the loops in memory
+# order for every component: over transposed views in the frame's order the z faces ran 3.3× slower than
+# the x faces (their innermost loop strode across y), and a kernel taking the axis as an argument ran 2×
+# slower than the frame-order one (offsets and bounds no longer known at compile time).
 
 @njit(cache=True, parallel=True)
-def _stress_apply_kernel(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out):
-    """out = diag·Ua − [∇·τ]_a on the interior a-faces, diag·Ua on the wall faces, in the frame where a is
-    axis 0, b axis 1 and c axis 2 (the arrays are transposed views)."""
-    n0 = Ua.shape[0] - 1
-    n1, n2 = Ua.shape[1], Ua.shape[2]
-    for i in prange(n0 + 1):
-        for j in range(n1):
-            for k in range(n2):
-                u0 = Ua[i, j, k]
-                if i == 0 or i == n0:
-                    out[i, j, k] = diag[i, j, k] * u0
-                    continue
-                tn = 2.0 * (mu[i, j, k] * (Ua[i + 1, j, k] - u0) - mu[i - 1, j, k] * (u0 - Ua[i - 1, j, k])) * inv_h
-                tb = 0.0
-                if n1 > 1:
-                    if j + 1 < n1:
-                        tb += Eab[i, j + 1, k] * ((Ua[i, j + 1, k] - u0) + (Ub[i, j + 1, k] - Ub[i - 1, j + 1, k])) * inv_h
-                    else:
-                        tb += Eab[i, j + 1, k] * (-2.0 * u0) * inv_h
-                    if j > 0:
-                        tb -= Eab[i, j, k] * ((u0 - Ua[i, j - 1, k]) + (Ub[i, j, k] - Ub[i - 1, j, k])) * inv_h
-                    else:
-                        tb -= Eab[i, j, k] * (2.0 * u0) * inv_h
-                tp = 0.0
-                tm = 0.0
-                if n2 == 1:
-                    pass
-                elif k + 1 < n2:
-                    tp = Eac[i, j, k + 1] * ((Ua[i, j, k + 1] - u0) + (Uc[i, j, k + 1] - Uc[i - 1, j, k + 1])) * inv_h
-                else:
-                    tp = Eac[i, j, k + 1] * (-2.0 * u0) * inv_h
-                if n2 == 1:
-                    pass
-                elif k > 0:
-                    tm = Eac[i, j, k] * ((u0 - Ua[i, j, k - 1]) + (Uc[i, j, k] - Uc[i - 1, j, k])) * inv_h
-                else:
-                    tm = Eac[i, j, k] * (2.0 * u0) * inv_h
-                out[i, j, k] = diag[i, j, k] * u0 - (tn + tb + tp - tm) * inv_h
+def _stress_apply_x_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
+    """out = diag·u − [∇·τ]_x on the x faces (Ua, Ub, Uc = u, v, w; Eab, Eac = μ on the xy, xz edges)."""
+    nx, ny, nz = out.shape
+    for x in prange(nx):
+        for y in range(ny):
+            for z in range(nz):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 0, x, y, z)
+
+
+@njit(cache=True, parallel=True)
+def _stress_apply_y_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
+    """The same on the y faces (Ua, Ub, Uc = v, u, w; Eab, Eac = μ on the xy, yz edges)."""
+    nx, ny, nz = out.shape
+    for x in prange(nx):
+        for y in range(ny):
+            for z in range(nz):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 1, x, y, z)
+
+
+@njit(cache=True, parallel=True)
+def _stress_apply_z_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
+    """The same on the z faces (Ua, Ub, Uc = w, u, v; Eab, Eac = μ on the xz, yz edges)."""
+    nx, ny, nz = out.shape
+    for x in prange(nx):
+        for y in range(ny):
+            for z in range(nz):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 2, x, y, z)
 
 
 @njit(cache=True, parallel=True)
@@ -140,7 +190,7 @@ def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_h2, out):
 
 #: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
 PARALLEL_MIN_FACES = PARALLEL_MIN_SIZE
-stress_apply = by_size(_stress_apply_kernel)
+stress_apply = tuple(by_size(k) for k in (_stress_apply_x_kernel, _stress_apply_y_kernel, _stress_apply_z_kernel))
 stress_diagonal = by_size(_stress_diagonal_kernel)
 
 
@@ -198,12 +248,9 @@ class ViscousSolve:
     def apply(self, U: tuple[np.ndarray, ...], out: tuple[np.ndarray, ...]) -> None:
         """out = A U."""
         for a in range(3):
-            perm = FRAMES[a]
-            Ua, Ub, Uc = _views(U, a)
-            _, b, c = perm
-            stress_apply(Ua, Ub, Uc, self.mu.transpose(perm), _edge(self.E, a, b).transpose(perm),
-                         _edge(self.E, a, c).transpose(perm), self.diag[a].transpose(perm), 1.0 / self.h,
-                         out[a].transpose(perm))
+            _, b, c = FRAMES[a]
+            stress_apply[a](out[a], U[a], U[b], U[c], self.mu, _edge(self.E, a, b), _edge(self.E, a, c),
+                            self.diag[a], 1.0 / self.h)
 
     def solve(self, rhs: tuple[np.ndarray, ...], U: tuple[np.ndarray, ...], tol: float = VISCOUS_TOL,
               max_iter: int = VISCOUS_MAX_ITER) -> float:
