@@ -109,3 +109,16 @@ def test_viscous_operator_kernels_agree_with_their_serial_twins():
         args = (np.empty(U[a].shape), U[a], U[b], U[c], mu, E[tuple(sorted((a, b)))], E[tuple(sorted((a, c)))],
                 diag, 2.5e5)
         _assert_same(_both(stress_apply[a], args, (0,)))
+
+
+def test_surface_force_and_face_mean_kernels_agree_with_their_serial_twins():
+    from slmflow.flow.marangoni import _marangoni
+    from slmflow.flow.projection import _face_mean
+    from slmflow.flow.recoil import _recoil
+    f, U, rng = _scene()
+    T = 1500 + 800 * rng.random(SHAPE)
+    faces = [np.empty(u.shape) for u in U]
+    _assert_same(_both(_marangoni, (f, T, rng.random(SHAPE), -2.6e-4, 4e-6, *faces), (5, 6, 7)))
+    _assert_same(_both(_recoil, (f, 1e5 * rng.random(SHAPE), 4e-6, *faces), (3, 4, 5)))
+    for axis in range(3):
+        _assert_same(_both(_face_mean, (T, axis, np.empty(U[axis].shape)), (2,)))

@@ -16,22 +16,66 @@ it is, which the Darcy test of issue 3 (|u| ≤ 1e-8 m/s in a solid) excludes. A
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
-from .projection import face_mean_axis, zero_walls
+from ..jit import by_size
+
+
+@njit(cache=True, inline="always")
+def _central(q, i, j, k, axis, h):
+    """∂q/∂x_axis at a cell centre: central inside, one-sided at the box's ends, 0 on a one-cell axis (the
+    differences and divisions of numpy.gradient)."""
+    n = q.shape[axis]
+    if n == 1:
+        return 0.0
+    di, dj, dk = int(axis == 0), int(axis == 1), int(axis == 2)
+    m = (i, j, k)[axis]
+    if m == 0:
+        return (q[i + di, j + dj, k + dk] - q[i, j, k]) / h
+    if m == n - 1:
+        return (q[i, j, k] - q[i - di, j - dj, k - dk]) / h
+    return (q[i + di, j + dj, k + dk] - q[i - di, j - dj, k - dk]) / (2.0 * h)
+
+
+@njit(cache=True, parallel=True)
+def _marangoni_kernel(alpha1, T, melt_fraction, dsigma_dT, h, fx, fy, fz):
+    """The cell stress of the module docstring, then its mean on the interior faces (walls 0)."""
+    nx, ny, nz = T.shape
+    cell = np.empty((3, nx, ny, nz))
+    for i0 in prange(nx):
+        i = np.int64(i0)                   # signed, like j and k (a parallel loop's index may be unsigned)
+        for j in range(ny):
+            for k in range(nz):
+                t0, t1, t2 = _central(T, i, j, k, 0, h), _central(T, i, j, k, 1, h), _central(T, i, j, k, 2, h)
+                a0 = _central(alpha1, i, j, k, 0, h)
+                a1 = _central(alpha1, i, j, k, 1, h)
+                a2 = _central(alpha1, i, j, k, 2, h)
+                mag = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+                ndT = (a0 * t0 + a1 * t1 + a2 * t2) / mag if mag > 0.0 else 0.0
+                s = dsigma_dT * melt_fraction[i, j, k]
+                cell[0, i, j, k] = s * (t0 * mag - a0 * ndT)
+                cell[1, i, j, k] = s * (t1 * mag - a1 * ndT)
+                cell[2, i, j, k] = s * (t2 * mag - a2 * ndT)
+    for i0 in prange(nx + 1):
+        i = np.int64(i0)
+        for j in range(ny + 1):
+            for k in range(nz + 1):
+                if j < ny and k < nz:
+                    fx[i, j, k] = 0.5 * (cell[0, i - 1, j, k] + cell[0, i, j, k]) if 0 < i < nx else 0.0
+                if i < nx and k < nz:
+                    fy[i, j, k] = 0.5 * (cell[1, i, j - 1, k] + cell[1, i, j, k]) if 0 < j < ny else 0.0
+                if i < nx and j < ny:
+                    fz[i, j, k] = 0.5 * (cell[2, i, j, k - 1] + cell[2, i, j, k]) if 0 < k < nz else 0.0
+
+
+_marangoni = by_size(_marangoni_kernel)
 
 
 def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.ndarray, dsigma_dT: float,
                           h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The face components of f_M [N/m³] (interior faces; the wall faces get 0)."""
-    gT = [np.gradient(T, h, axis=a) if T.shape[a] > 1 else np.zeros_like(T) for a in range(3)]
-    ga = [np.gradient(alpha1, h, axis=a) if alpha1.shape[a] > 1 else np.zeros_like(T) for a in range(3)]
-    mag = np.sqrt(ga[0] ** 2 + ga[1] ** 2 + ga[2] ** 2)
-    ndT = np.divide(ga[0] * gT[0] + ga[1] * gT[1] + ga[2] * gT[2], mag, out=np.zeros_like(T), where=mag > 0)
-    comps = [dsigma_dT * melt_fraction * (gT[a] * mag - ga[a] * ndT) for a in range(3)]
-    faces = []
-    for a in range(3):
-        fa = face_mean_axis(comps[a], a)
-        zero_walls(fa, a)
-        faces.append(fa)
-    return tuple(faces)
-
+    nx, ny, nz = T.shape
+    faces = (np.empty((nx + 1, ny, nz)), np.empty((nx, ny + 1, nz)), np.empty((nx, ny, nz + 1)))
+    _marangoni(np.ascontiguousarray(alpha1, dtype=float), np.ascontiguousarray(T, dtype=float),
+               np.ascontiguousarray(melt_fraction, dtype=float), float(dsigma_dT), float(h), *faces)
+    return faces

@@ -28,12 +28,34 @@ def face_mean(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 FRAMES = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
 
 
+@njit(cache=True, parallel=True)
+def _face_mean_kernel(q, axis, out):
+    """out = ½ (q_below + q_above) on the faces normal to axis, a wall face's missing cell repeating its
+    one cell (out has q's shape + 1 along axis)."""
+    n = q.shape[axis]
+    for i0 in prange(out.shape[0]):
+        i = np.int64(i0)                   # signed, like j and k (a parallel loop's index may be unsigned)
+        for j in range(out.shape[1]):
+            for k in range(out.shape[2]):
+                if axis == 0:
+                    out[i, j, k] = 0.5 * (q[max(i - 1, 0), j, k] + q[min(i, n - 1), j, k])
+                elif axis == 1:
+                    out[i, j, k] = 0.5 * (q[i, max(j - 1, 0), k] + q[i, min(j, n - 1), k])
+                else:
+                    out[i, j, k] = 0.5 * (q[i, j, max(k - 1, 0)] + q[i, j, min(k, n - 1)])
+
+
+_face_mean = by_size(_face_mean_kernel)
+
+
 def face_mean_axis(q: np.ndarray, axis: int) -> np.ndarray:
     """A cell field on the faces normal to `axis`: the mean of the two cells beside each face (a wall face
     takes its one cell's value)."""
-    lo = np.concatenate([np.take(q, [0], axis=axis), q], axis=axis)
-    hi = np.concatenate([q, np.take(q, [-1], axis=axis)], axis=axis)
-    return 0.5 * (lo + hi)
+    shape = list(q.shape)
+    shape[axis] += 1
+    out = np.empty(shape)
+    _face_mean(np.ascontiguousarray(q, dtype=float), axis, out)
+    return out
 
 
 def zero_walls(x: np.ndarray, axis: int) -> None:
