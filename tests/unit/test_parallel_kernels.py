@@ -122,3 +122,13 @@ def test_surface_force_and_face_mean_kernels_agree_with_their_serial_twins():
     _assert_same(_both(_recoil, (f, 1e5 * rng.random(SHAPE), 4e-6, *faces), (3, 4, 5)))
     for axis in range(3):
         _assert_same(_both(_face_mean, (T, axis, np.empty(U[axis].shape)), (2,)))
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_momentum_mass_fluxes_agree_with_their_serial_twins(axis):
+    from slmflow.flow.momentum_advection import _mass_fluxes
+    f, U, rng = _scene()
+    c = (f > 0.5).astype(float)
+    args = (U[axis], 0.01 * rng.random(U[axis].shape), c, axis, 0.3, 4420.0, 1.0, np.empty(U[axis].shape),
+            np.empty(SHAPE))
+    _assert_same(_both(_mass_fluxes, args, (7, 8)))

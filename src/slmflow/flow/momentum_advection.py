@@ -107,8 +107,30 @@ def _cross_sweep_kernel(u, u0, rho, M, D):
                 rho[i, j, k] = r_new
 
 
+@njit(cache=True, parallel=True)
+def _mass_fluxes_kernel(Ud, metal_flux, c, axis, r, rho1, rho2, M, D):
+    """M = ρ2 u_d r + (ρ1 − ρ2) F on the faces normal to axis (the sweep's mass fluxes, fractions of a cell
+    volume) and D = (ρ2 + (ρ1 − ρ2) c) (u_d⁺ − u_d⁻) r in the cells (their dilation terms)."""
+    drho = rho1 - rho2
+    for i in prange(M.shape[0]):
+        for j in range(M.shape[1]):
+            for k in range(M.shape[2]):
+                M[i, j, k] = rho2 * Ud[i, j, k] * r + drho * metal_flux[i, j, k]
+    for i in prange(D.shape[0]):
+        for j in range(D.shape[1]):
+            for k in range(D.shape[2]):
+                if axis == 0:
+                    du = Ud[i + 1, j, k] - Ud[i, j, k]
+                elif axis == 1:
+                    du = Ud[i, j + 1, k] - Ud[i, j, k]
+                else:
+                    du = Ud[i, j, k + 1] - Ud[i, j, k]
+                D[i, j, k] = (rho2 + drho * c[i, j, k]) * du * r
+
+
 _own_sweep = by_size(_own_sweep_kernel)
 _cross_sweep = by_size(_cross_sweep_kernel)
+_mass_fluxes = by_size(_mass_fluxes_kernel)
 
 
 def _frame(a: int, d: int) -> tuple[int, int, int]:
@@ -125,8 +147,8 @@ def momentum_sweep(U: tuple[np.ndarray, ...], U0: tuple[np.ndarray, ...], rho_f:
     velocity the dilation term carries, so that those terms cancel over the sweeps as ∇·U0 = 0 does), the
     VOF sweep's metal fluxes (fractions of a cell volume), its dilation indicator c and r = Δt/Δx."""
     Ud = U0[axis]
-    M = rho2 * Ud * r + (rho1 - rho2) * metal_flux
-    D = (rho2 + (rho1 - rho2) * c) * np.diff(Ud, axis=axis) * r
+    M, D = np.empty(Ud.shape), np.empty(c.shape)
+    _mass_fluxes(Ud, metal_flux, np.ascontiguousarray(c, dtype=float), axis, float(r), float(rho1), float(rho2), M, D)
     for a in range(3):
         if U[a].shape[a] <= 2:                       # one cell along a: only wall faces, nothing moves
             continue
