@@ -170,7 +170,9 @@ def _stress_apply_z_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
 
 @njit(cache=True, parallel=True)
 def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_h2, out):
-    """The diagonal of stress_apply's operator (for the Jacobi preconditioner), same frame."""
+    """The diagonal of stress_apply's operator (for the Jacobi preconditioner) in component a's frame (the
+    arrays are transposed views, FRAMES[a]; built once a step, so not worth stress_apply's memory-order
+    kernels: 0.9 % of a 5 µm flow run)."""
     n0 = out.shape[0] - 1
     n1, n2 = out.shape[1], out.shape[2]
     for i in prange(n0 + 1):
@@ -219,12 +221,6 @@ def _flat(x: np.ndarray) -> np.ndarray:
     if not x.flags.c_contiguous:
         raise ValueError("viscous solve: the face arrays must be C-contiguous")
     return x.reshape(-1)
-
-
-def _views(U, a):
-    """The three components transposed to component a's frame (a, b, c)."""
-    perm = FRAMES[a]
-    return tuple(U[p].transpose(perm) for p in perm)
 
 
 class ViscousSolve:
