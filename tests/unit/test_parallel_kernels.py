@@ -118,8 +118,10 @@ def test_surface_force_and_face_mean_kernels_agree_with_their_serial_twins():
     f, U, rng = _scene()
     T = 1500 + 800 * rng.random(SHAPE)
     faces = [np.empty(u.shape) for u in U]
-    _assert_same(_both(_marangoni, (f, T, rng.random(SHAPE), -2.6e-4, 4e-6, *faces), (5, 6, 7)))
-    _assert_same(_both(_recoil, (f, 1e5 * rng.random(SHAPE), 4e-6, *faces), (3, 4, 5)))
+    cells = [np.empty(SHAPE) for _ in range(3)]
+    _assert_same(_both(_marangoni, (f, T, rng.random(SHAPE), -2.6e-4, 4e-6, *cells), (5, 6, 7)))
+    p_faces = [1e5 * rng.random(u.shape) for u in U]
+    _assert_same(_both(_recoil, (f, *p_faces, 4e-6, *faces), (5, 6, 7)))
     for axis in range(3):
         _assert_same(_both(_face_mean, (T, axis, np.empty(U[axis].shape)), (2,)))
 

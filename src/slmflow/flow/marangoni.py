@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..jit import by_size
+from .projection import face_mean_axis, zero_walls
 
 
 @njit(cache=True, inline="always")
@@ -38,10 +39,9 @@ def _central(q, i, j, k, axis, h):
 
 
 @njit(cache=True, parallel=True)
-def _marangoni_kernel(alpha1, T, melt_fraction, dsigma_dT, h, fx, fy, fz):
-    """The cell stress of the module docstring, then its mean on the interior faces (walls 0)."""
+def _marangoni_kernel(alpha1, T, melt_fraction, dsigma_dT, h, cx, cy, cz):
+    """The cell stress of the module docstring, its three components into cx, cy, cz."""
     nx, ny, nz = T.shape
-    cell = np.empty((3, nx, ny, nz))
     for i0 in prange(nx):
         i = np.int64(i0)                   # signed, like j and k (a parallel loop's index may be unsigned)
         for j in range(ny):
@@ -53,19 +53,9 @@ def _marangoni_kernel(alpha1, T, melt_fraction, dsigma_dT, h, fx, fy, fz):
                 mag = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
                 ndT = (a0 * t0 + a1 * t1 + a2 * t2) / mag if mag > 0.0 else 0.0
                 s = dsigma_dT * melt_fraction[i, j, k]
-                cell[0, i, j, k] = s * (t0 * mag - a0 * ndT)
-                cell[1, i, j, k] = s * (t1 * mag - a1 * ndT)
-                cell[2, i, j, k] = s * (t2 * mag - a2 * ndT)
-    for i0 in prange(nx + 1):
-        i = np.int64(i0)
-        for j in range(ny + 1):
-            for k in range(nz + 1):
-                if j < ny and k < nz:
-                    fx[i, j, k] = 0.5 * (cell[0, i - 1, j, k] + cell[0, i, j, k]) if 0 < i < nx else 0.0
-                if i < nx and k < nz:
-                    fy[i, j, k] = 0.5 * (cell[1, i, j - 1, k] + cell[1, i, j, k]) if 0 < j < ny else 0.0
-                if i < nx and j < ny:
-                    fz[i, j, k] = 0.5 * (cell[2, i, j, k - 1] + cell[2, i, j, k]) if 0 < k < nz else 0.0
+                cx[i, j, k] = s * (t0 * mag - a0 * ndT)
+                cy[i, j, k] = s * (t1 * mag - a1 * ndT)
+                cz[i, j, k] = s * (t2 * mag - a2 * ndT)
 
 
 _marangoni = by_size(_marangoni_kernel)
@@ -74,8 +64,12 @@ _marangoni = by_size(_marangoni_kernel)
 def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.ndarray, dsigma_dT: float,
                           h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The face components of f_M [N/m³] (interior faces; the wall faces get 0)."""
-    nx, ny, nz = T.shape
-    faces = (np.empty((nx + 1, ny, nz)), np.empty((nx, ny + 1, nz)), np.empty((nx, ny, nz + 1)))
+    cells = tuple(np.empty(T.shape) for _ in range(3))
     _marangoni(np.ascontiguousarray(alpha1, dtype=float), np.ascontiguousarray(T, dtype=float),
-               np.ascontiguousarray(melt_fraction, dtype=float), float(dsigma_dT), float(h), *faces)
-    return faces
+               np.ascontiguousarray(melt_fraction, dtype=float), float(dsigma_dT), float(h), *cells)
+    faces = []
+    for a in range(3):
+        fa = face_mean_axis(cells[a], a)
+        zero_walls(fa, a)
+        faces.append(fa)
+    return tuple(faces)

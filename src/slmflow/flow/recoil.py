@@ -14,25 +14,23 @@ import numpy as np
 from numba import njit, prange
 
 from ..jit import by_size
+from .projection import face_mean
 
 
 @njit(cache=True, parallel=True)
-def _recoil_kernel(alpha1, p_recoil, h, fx, fy, fz):
-    """f_r on the interior faces (the mean of the two cells' p_r times their α1 difference over h); walls 0."""
+def _recoil_kernel(alpha1, px, py, pz, h, fx, fy, fz):
+    """f_r on the interior faces: the face's p_r (px, py, pz) times its cells' α1 difference over h; walls 0."""
     nx, ny, nz = alpha1.shape
     for i0 in prange(nx + 1):
         i = np.int64(i0)                   # signed, like j and k (a parallel loop's index may be unsigned)
         for j in range(ny + 1):
             for k in range(nz + 1):
                 if j < ny and k < nz:
-                    fx[i, j, k] = (0.5 * (p_recoil[i - 1, j, k] + p_recoil[i, j, k])
-                                   * ((alpha1[i, j, k] - alpha1[i - 1, j, k]) / h)) if 0 < i < nx else 0.0
+                    fx[i, j, k] = px[i, j, k] * ((alpha1[i, j, k] - alpha1[i - 1, j, k]) / h) if 0 < i < nx else 0.0
                 if i < nx and k < nz:
-                    fy[i, j, k] = (0.5 * (p_recoil[i, j - 1, k] + p_recoil[i, j, k])
-                                   * ((alpha1[i, j, k] - alpha1[i, j - 1, k]) / h)) if 0 < j < ny else 0.0
+                    fy[i, j, k] = py[i, j, k] * ((alpha1[i, j, k] - alpha1[i, j - 1, k]) / h) if 0 < j < ny else 0.0
                 if i < nx and j < ny:
-                    fz[i, j, k] = (0.5 * (p_recoil[i, j, k - 1] + p_recoil[i, j, k])
-                                   * ((alpha1[i, j, k] - alpha1[i, j, k - 1]) / h)) if 0 < k < nz else 0.0
+                    fz[i, j, k] = pz[i, j, k] * ((alpha1[i, j, k] - alpha1[i, j, k - 1]) / h) if 0 < k < nz else 0.0
 
 
 _recoil = by_size(_recoil_kernel)
@@ -42,5 +40,5 @@ def recoil_face_forces(alpha1: np.ndarray, p_recoil: np.ndarray, h: float) -> tu
     """Face components of f_r [N/m³] from the cell recoil pressures p_recoil [Pa] (wall faces 0)."""
     nx, ny, nz = alpha1.shape
     faces = (np.empty((nx + 1, ny, nz)), np.empty((nx, ny + 1, nz)), np.empty((nx, ny, nz + 1)))
-    _recoil(np.ascontiguousarray(alpha1, dtype=float), np.ascontiguousarray(p_recoil, dtype=float), float(h), *faces)
+    _recoil(np.ascontiguousarray(alpha1, dtype=float), *face_mean(p_recoil), float(h), *faces)
     return faces
