@@ -61,6 +61,7 @@ class MeltFlow:
         self.flow_steps = 0
         self.substeps = 1               # sub-steps the last flow step needed
         self.active_cells = 0           # Σ over flow steps of the active region's cells (the saving)
+        self.pressure_iterations = 0    # Σ of the pressure solves' iterations, retried sub-steps included (the cost)
 
     @property
     def term_names(self) -> list[str]:
@@ -122,6 +123,7 @@ class MeltFlow:
             for _ in range(n_sub):
                 self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
                 dissipated += self.solver.stats["dissipated_J"]
+                self.pressure_iterations += self.solver.stats["pressure_iterations"]
                 T_old[:] = Tb
                 bad = temperature_of(hb, f, T_old, tb.h1, tb.rho_c2, tb.T0, tb.dT, Tb)   # Tb ← T(h, α1)
                 if bad or not math.isfinite(self.solver.umax) or \
