@@ -67,6 +67,24 @@ def test_odd_grid_sizes_coarsen_and_converge():
     assert rel <= 1e-10 and solver.iterations <= 20
 
 
+
+@pytest.mark.parametrize("shape", [(4, 4, 4), (12, 1, 9), (17, 9, 5)])
+def test_direct_and_few_level_hierarchies(shape):
+    """A grid of ≤ COARSEST_CELLS is one level, solved by its dense inverse alone (one iteration); a one-cell-
+    thick slab (two levels) and a small odd grid (three) go through the V-cycle's down and up legs."""
+    rho, h = droplet_density(shape)
+    solver = PressureSolver(face_beta(rho), h, dirichlet=((False, False), (False, False), (False, True)))
+    p_true = np.random.default_rng(5).normal(size=shape)
+    b = np.empty_like(p_true)
+    apply_operator(p_true, *solver.levels[0].g, b)
+    p = np.zeros_like(p_true)
+    rel = solver.solve(b / h ** 3, p, tol=1e-12)
+    print(f"{shape}: {len(solver.levels)} levels, {solver.iterations} iterations, residual {rel:.1e}")
+    assert rel <= 1e-12
+    assert np.linalg.norm(p - p_true) / np.linalg.norm(p_true) <= 1e-9
+    if len(solver.levels) == 1:
+        assert solver.iterations == 1
+
 def layered_error(N: int) -> float:
     """∂x(β ∂x p) = 1 on (0, 1), p(0) = p(1) = 0, β = 1 for x < ½ and 1/4420 above (a jump at a face)."""
     h = 1.0 / N

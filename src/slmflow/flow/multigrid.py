@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
+from numba.typed import List
 
 from ..jit import PARALLEL_MIN_SIZE, by_size, serial_copy
 
@@ -234,6 +235,10 @@ _prolong_serial = serial_copy(_prolong_add)
 
 
 _dot_serial = serial_copy(_dot)
+_rbgs_serial = _rbgs.serial
+_operator_serial = _operator.serial
+#: Arrays a level contributes to the V-cycle's typed list: gx, gy, gz, r, e, b.
+_HIERARCHY = 6
 _mean_after_serial = serial_copy(_mean_after)
 _cg_update_serial = serial_copy(_cg_update)
 _direction_serial = serial_copy(_direction)
@@ -244,13 +249,54 @@ def _apply(p, g, out):
     _operator(p, *g, p, out, False)
 
 
-def _residual(p, b, g, out):
-    """out = b − A p."""
-    _operator(p, *g, b, out, True)
+@njit(cache=True)
+def _down_leg(b0, e0, H, sweeps):
+    """The V-cycle's way down, in one call (a Python loop over the levels cost ~50 kernel dispatches a
+    cycle): on every level but the coarsest, e = 0, `sweeps` forward red–black sweeps, the residual, and its
+    restriction to the next level's b. H holds each level's gx, gy, gz, r, e, b in turn (_HIERARCHY entries
+    a level; one typed list: each list argument costs a conversion per call); level 0 is b0, e0 instead of
+    its own e, b. Each kernel runs parallel or serial by the level's size, as by_size chooses."""
+    n = _HIERARCHY
+    for lv in range(len(H) // n - 1):
+        gx, gy, gz, r = H[n * lv], H[n * lv + 1], H[n * lv + 2], H[n * lv + 3]
+        bl = b0 if lv == 0 else H[n * lv + 5]
+        el = e0 if lv == 0 else H[n * lv + 4]
+        el[:] = 0.0
+        big = el.size >= PARALLEL_MIN_CELLS
+        for _ in range(sweeps):
+            for color in (0, 1):
+                if big:
+                    _rbgs_kernel(el, bl, gx, gy, gz, color)
+                else:
+                    _rbgs_serial(el, bl, gx, gy, gz, color)
+        if big:
+            _operator_kernel(el, gx, gy, gz, bl, r, True)
+        else:
+            _operator_serial(el, gx, gy, gz, bl, r, True)
+        _restrict(r, H[n * (lv + 1) + 5])
 
 
-def _smooth(p, b, g, color):
-    _rbgs(p, b, *g, color)
+@njit(cache=True)
+def _up_leg(b0, e0, H, sweeps):
+    """The V-cycle's way up, in one call, after the coarsest level's e is solved: on every finer level, the
+    coarse correction prolonged and added, then `sweeps` red–black sweeps in reverse colour order (the
+    cycle stays a symmetric preconditioner). H as for _down_leg."""
+    n = _HIERARCHY
+    for lv in range(len(H) // n - 2, -1, -1):
+        gx, gy, gz = H[n * lv], H[n * lv + 1], H[n * lv + 2]
+        bl = b0 if lv == 0 else H[n * lv + 5]
+        el = e0 if lv == 0 else H[n * lv + 4]
+        big = el.size >= PARALLEL_MIN_CELLS
+        if big:
+            _prolong_add(H[n * (lv + 1) + 4], el)
+        else:
+            _prolong_serial(H[n * (lv + 1) + 4], el)
+        for _ in range(sweeps):
+            for color in (1, 0):
+                if big:
+                    _rbgs_kernel(el, bl, gx, gy, gz, color)
+                else:
+                    _rbgs_serial(el, bl, gx, gy, gz, color)
 
 
 def _coarse_widths(w: np.ndarray) -> np.ndarray:
@@ -335,6 +381,8 @@ class PressureSolver:
             widths = [_coarse_widths(w) for w in widths]
         self._coarse_inverse()
         self.iterations = 0
+        # the hierarchy as one typed list for the legs of the V-cycle (_down_leg)
+        self._H = List(x for lev in self.levels for x in (*lev.g, lev.r, lev.e, lev.b))
 
     def _coarse_inverse(self):
         lev = self.levels[-1]
@@ -349,27 +397,19 @@ class PressureSolver:
             unit.flat[c] = 0.0
         self._Ainv = np.linalg.pinv(A)
 
-    def _vcycle(self, level: int, b: np.ndarray, e: np.ndarray) -> None:
-        lev = self.levels[level]
-        if level == len(self.levels) - 1:
-            e[:] = (self._Ainv @ b.ravel()).reshape(lev.shape)
-            return
-        e[:] = 0.0
-        for _ in range(SMOOTH_SWEEPS):
-            _smooth(e, b, lev.g, 0)
-            _smooth(e, b, lev.g, 1)
-        _residual(e, b, lev.g, lev.r)
-        nxt = self.levels[level + 1]
-        _restrict(lev.r, nxt.b)
-        self._vcycle(level + 1, nxt.b, nxt.e)
-        (_prolong_add if e.size >= PARALLEL_MIN_CELLS else _prolong_serial)(nxt.e, e)
-        for _ in range(SMOOTH_SWEEPS):
-            _smooth(e, b, lev.g, 1)
-            _smooth(e, b, lev.g, 0)
+    def _vcycle(self, b: np.ndarray, e: np.ndarray) -> None:
+        """One V-cycle on A e = b from e = 0 (b, e: the finest level's arrays)."""
+        last = self.levels[-1]
+        if len(self.levels) > 1:
+            _down_leg(b, e, self._H, SMOOTH_SWEEPS)
+            last.e[:] = (self._Ainv @ last.b.ravel()).reshape(last.shape)
+            _up_leg(b, e, self._H, SMOOTH_SWEEPS)
+        else:
+            e[:] = (self._Ainv @ b.ravel()).reshape(last.shape)
 
     def _precondition(self, rho: np.ndarray, z: np.ndarray) -> None:
         """z = M⁻¹ rho for K = −A (positive semi-definite): one V-cycle on A z = −rho."""
-        self._vcycle(0, -rho, z)
+        self._vcycle(-rho, z)
 
     def solve(self, s: np.ndarray, p: np.ndarray, tol: float = 1e-10, max_iter: int = 200) -> float:
         """Solve ∇·(β∇p) = s for p (in place; p is the warm start). Returns the final relative residual
