@@ -250,6 +250,18 @@ def _apply(p, g, out):
 
 
 @njit(cache=True)
+def _smooth_level(e, b, gx, gy, gz, sweeps, first, big):
+    """`sweeps` red–black sweeps on one level, colour `first` then the other in each; the parallel kernel
+    when big, else its serial twin."""
+    for _ in range(sweeps):
+        for color in (first, 1 - first):
+            if big:
+                _rbgs_kernel(e, b, gx, gy, gz, color)
+            else:
+                _rbgs_serial(e, b, gx, gy, gz, color)
+
+
+@njit(cache=True)
 def _down_leg(b0, e0, H, sweeps):
     """The V-cycle's way down, in one call (a Python loop over the levels cost ~50 kernel dispatches a
     cycle): on every level but the coarsest, e = 0, `sweeps` forward red–black sweeps, the residual, and its
@@ -263,12 +275,7 @@ def _down_leg(b0, e0, H, sweeps):
         el = e0 if lv == 0 else H[n * lv + 4]
         el[:] = 0.0
         big = el.size >= PARALLEL_MIN_CELLS
-        for _ in range(sweeps):
-            for color in (0, 1):
-                if big:
-                    _rbgs_kernel(el, bl, gx, gy, gz, color)
-                else:
-                    _rbgs_serial(el, bl, gx, gy, gz, color)
+        _smooth_level(el, bl, gx, gy, gz, sweeps, 0, big)
         if big:
             _operator_kernel(el, gx, gy, gz, bl, r, True)
         else:
@@ -291,12 +298,7 @@ def _up_leg(b0, e0, H, sweeps):
             _prolong_add(H[n * (lv + 1) + 4], el)
         else:
             _prolong_serial(H[n * (lv + 1) + 4], el)
-        for _ in range(sweeps):
-            for color in (1, 0):
-                if big:
-                    _rbgs_kernel(el, bl, gx, gy, gz, color)
-                else:
-                    _rbgs_serial(el, bl, gx, gy, gz, color)
+        _smooth_level(el, bl, gx, gy, gz, sweeps, 1, big)
 
 
 def _coarse_widths(w: np.ndarray) -> np.ndarray:
