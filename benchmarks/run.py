@@ -376,6 +376,226 @@ def flow_grid_ladder() -> None:
     print(f"  wrote {OUT / 'speed_vs_error_flow.csv'} and .png")
 
 
+def thermal_step_speed() -> None:
+    from slmflow.config import validate_scene
+    from slmflow.melt_model import MeltModel
+
+    sc = validate_scene({
+        "material": "Ti6Al4V", "domain": {"size_um": [720, 400, 220], "cell_um": 4, "substrate_um": 80},
+        "laser": {"power_W": 200, "radius_um": 70, "speed_m_per_s": 0.6},
+        "scan": {"start_um": [100, 200], "length_um": 520}, "numerics": {"t_end_us": 900, "checkpoint_every_us": 50}})
+    m = MeltModel(sc)
+    n = m.grid.ncells
+    for _ in range(300):  # heat up: a melt pool under the beam, so the table walks are realistic
+        m.step(m.stable_dt())
+    reps, rounds = 5, 4
+    c, tb = m.conduction, m.tables
+    dt = m.stable_dt()
+
+    def kernel_step():  # one genuine conduction step (no laser, no losses): the state moves on as in a run
+        c.step(m.h, m.T, dt)
+
+    kernel_step()
+    hs = m.h.copy()
+    plain_stencil(hs, m.T, c.k, 1e-9, c.inv_dx2)
+    # Shared machines drift: the triad, the kernel and the reference are timed in alternating rounds and the
+    # best of each is kept, so a quiet moment is seen by all of them.
+    t_step = t_kernel = t_plain = math.inf
+    bw = 0.0
+    for _ in range(rounds):
+        bw = max(bw, triad_bandwidth(reps=3))
+        t_step = min(t_step, min(_timed(lambda: m.step(m.stable_dt())) for _ in range(reps)))
+        t_kernel = min(t_kernel, min(_timed(kernel_step) for _ in range(reps)))
+        t_plain = min(t_plain, min(_timed(lambda: plain_stencil(hs, m.T, c.k, 1e-9, c.inv_dx2)) for _ in range(reps)))
+    bytes_per_cell = 7 * 8  # read h, T, k, α'; write h, T, k
+    print(f"  grid {m.grid.shape[::-1]} = {n:,} cells; active terms: {', '.join(m.active_terms)}; "
+          f"triad (same rounds) {bw / 1e9:.1f} GB/s")
+    print(f"  conduction kernel: {n / t_kernel:.3e} cell-updates/s, {bytes_per_cell * n / t_kernel / 1e9:.1f} GB/s "
+          f"→ ratio to triad {bytes_per_cell * n / t_kernel / bw:.2f} (target ≥ 0.6)")
+    print(f"  reference, plain variable-k 7-point stencil (no enthalpy inversion, no k(T), interior only): "
+          f"{n / t_plain:.3e} cell-updates/s, ratio to triad {4 * 8 * n / t_plain / bw:.2f} (reads h, T, k, writes h)")
+    print(f"  whole thermal step (laser + losses + conduction): {t_step * 1e3:.1f} ms, {n / t_step:.3e} cell-updates/s, "
+          f"ratio to triad {bytes_per_cell * n / t_step / bw:.2f}")
+
+
+def _dem_split(dem, steps: int) -> dict:
+    """Run `steps` DEM steps and split the time into neighbour builds and the rest (forces + integration)."""
+    from slmflow.dem.neighbours import verlet_pairs
+    p = dem.p
+    verlet_pairs(p.pos, p.rad, p.fixed, dem.skin)
+    t_build = min(_timed(lambda: verlet_pairs(p.pos, p.rad, p.fixed, dem.skin)) for _ in range(3))
+    r0 = dem.rebuilds
+    t = time.perf_counter()
+    dem.run(steps)
+    wall = time.perf_counter() - t
+    builds = dem.rebuilds - r0
+    return {"particles": p.n, "steps": steps, "wall_s": wall, "particle_steps_per_s": p.n * steps / wall,
+            "rebuilds": builds, "neighbour_share": min(1.0, builds * t_build / wall), "contacts": dem.contacts}
+
+
+def dem_speed() -> None:
+    import tempfile
+
+    import pandas as pd
+    from slmflow.dem.contact import ContactLaw
+    from slmflow.dem.engine import DEM, Particles, stable_dt
+    from slmflow.dem.walls import box_planes
+    from slmflow.stages.powder import read_particles, run_pack
+    from slmflow.study import load_study
+
+    sc = load_study(ROOT / "config" / "studies" / "demo.yaml").powder
+    rho = 4420.0
+    law = ContactLaw(sc.contact.young_modulus_Pa, 0.34, sc.contact.restitution, sc.contact.friction, sc.contact.rolling_friction)
+    rows = []
+    # the demo pack stage as it runs in the pipeline (rain, settle, strike off, settle)
+    with tempfile.TemporaryDirectory() as tmp:
+        ds = run_pack(sc, Path(tmp) / "pack.nc", progress=False)
+        p, _ = read_particles(Path(tmp) / "pack.nc")
+    whole = float(ds.attrs["particle_steps"]) / float(ds.attrs["wall_time_s"])
+    print(f"  demo pack stage: {int(ds.attrs['particles_inserted'])} particles rained, {int(ds.attrs['steps'])} steps, "
+          f"{float(ds.attrs['wall_time_s']):.1f} s → {whole:.3e} particle-steps/s (whole stage, Python loop included)")
+    Lx, Ly, Lz = (v * 1e-6 for v in sc.domain.size_um)
+    sub = sc.domain.substrate_um * 1e-6
+    beds = [("demo pack (settled bed)", p, (0, 0, sub), (Lx, Ly, Lz))]
+    # a 10 000-particle bed: a simple cubic stack of near-equal spheres on a plate collapsing under gravity
+    d = 36e-6
+    n_side, n_layers = 25, 16
+    g = np.arange(n_side) * d + d / 2
+    pos = np.array([(x, y, d / 2 + k * d) for k in range(n_layers) for y in g for x in g])
+    rng = np.random.default_rng(1)
+    rad = d / 2 * rng.uniform(0.98, 1.0, len(pos))
+    beds.append(("10 000-particle bed", Particles.create(pos, rad, rho), (0, 0, 0), (n_side * d, n_side * d, 1.0)))
+    for label, pp, lo, hi in beds:
+        dem = DEM(pp, law, box_planes(lo, hi), dt=stable_dt(law, float(pp.rad.min()), rho, sc.contact.time_step_fraction))
+        peer_dt = dem.dt
+        dem.run(20000)                                  # into a contact-rich state
+        r = _dem_split(dem, 3000)
+        r["scene"] = label
+        rows.append(r)
+        print(f"  {label}: {r['particles']} particles, {r['contacts']} contacts, {r['particle_steps_per_s']:.3e} particle-steps/s, "
+              f"neighbour search {r['neighbour_share']:.0%} of the time ({r['rebuilds']} rebuilds in {r['steps']} steps)")
+    rows.append({"scene": "demo pack stage (whole)", "particle_steps_per_s": whole})
+    peer = shutil.which("liggghts") or shutil.which("lmp_liggghts")
+    if peer is None:
+        print("  peer (LIGGGHTS): not installed (Debian: apt install liggghts) — skipped")
+    else:
+        print(f"  peer (LIGGGHTS) at {peer}: {liggghts_speed(peer, rows[1], law, peer_dt, d, n_side, n_layers)}")
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(OUT / "dem_speed.csv", index=False, float_format="%.6g")
+
+
+def liggghts_speed(binary: str, ours: dict, law, dt: float, d: float, n_side: int, n_layers: int) -> str:
+    """The same 10 000-particle bed in LIGGGHTS: a simple cubic stack of spheres (diameter 0.99 d, the
+    mean of ours) on a plate in a box, Hertz with tangential history and CDT rolling friction, the same
+    E, ν, e, μ, μr and time step; 20 000 steps to collapse into contact, then 3000 timed steps."""
+    import subprocess
+    import tempfile
+    side = n_side * d
+    script = f"""atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+region box block 0 {side} 0 {side} 0 {2 * n_layers * d} units box
+create_box 1 box
+lattice sc {d} origin 0.5 0.5 0.5
+region stack block 0 {side * 0.999} 0 {side * 0.999} 0 {(n_layers - 0.01) * d} units box
+create_atoms 1 region stack
+set atom * diameter {0.99 * d} density 4420
+neighbor {0.2 * 0.98 * d / 2} bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype {law.young_Pa}
+fix m2 all property/global poissonsRatio peratomtype {law.poisson}
+fix m3 all property/global coefficientRestitution peratomtypepair 1 {law.restitution}
+fix m4 all property/global coefficientFriction peratomtypepair 1 {law.friction}
+fix m5 all property/global coefficientRollingFriction peratomtypepair 1 {law.rolling_friction}
+pair_style gran model hertz tangential history rolling_friction cdt
+pair_coeff * *
+timestep {dt}
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix zw all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 zplane 0.0
+fix xw1 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 xplane 0.0
+fix xw2 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 xplane {side}
+fix yw1 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 yplane 0.0
+fix yw2 all wall/gran model hertz tangential history rolling_friction cdt primitive type 1 yplane {side}
+fix integr all nve/sphere
+thermo 1000
+run 20000
+run 3000
+"""
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "in.bench").write_text(script)
+        r = subprocess.run([binary, "-in", "in.bench"], cwd=tmp, capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+        loop = [ln for ln in r.stdout.splitlines() if ln.startswith("Loop time")]
+        if r.returncode != 0 or len(loop) < 2:
+            return f"failed: {(r.stdout + r.stderr)[-400:]}"
+        words = loop[-1].split()
+        t_loop, n = float(words[3]), int(words[-6]) if words[-6].isdigit() else ours["particles"]
+    ps = ours["particles"] * 3000 / t_loop
+    return (f"{ps:.3e} particle-steps/s on 1 core; slmflow / LIGGGHTS = {ours['particle_steps_per_s'] / ps:.2f} "
+            f"(slmflow's contact loop is serial too, so this is per core)")
+
+
+def powder_gas_and_seeds() -> None:
+    """Gas on vs off on the demo powder scenes, and the spread-layer packing over seeds."""
+    import pandas as pd
+    import tempfile
+    from slmflow.errors import NumericalError
+    from slmflow.stages.powder import run_layer, run_pack
+    from slmflow.study import load_study
+    sc = load_study(ROOT / "config" / "studies" / "demo.yaml").powder
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for gas in (False, True):
+            s = sc.model_copy(deep=True)
+            s.gas.enabled = gas
+            s.gas.cell_um = max(s.gas.cell_um, 3 * s.psd.max_d_um)
+            t = time.perf_counter()
+            a = run_pack(s, Path(tmp) / f"p{gas}.nc", progress=False)
+            t_pack = time.perf_counter() - t
+            t = time.perf_counter()
+            try:
+                b = run_layer(s, Path(tmp) / f"p{gas}.nc", Path(tmp) / f"l{gas}.nc", progress=False)
+                layer_phi, gas_re = b.attrs["layer_packing_fraction"], b.attrs.get("gas_max_cell_reynolds", 0.0)
+            except NumericalError as exc:
+                print(f"  gas {gas}: layer failed: {exc}")
+                layer_phi, gas_re = float("nan"), float("nan")
+            t_layer = time.perf_counter() - t
+            rows.append({"gas": gas, "pack_packing": a.attrs["layer_packing_fraction"], "pack_wall_s": t_pack,
+                         "layer_packing": layer_phi, "layer_wall_s": t_layer,
+                         "pack_gas_max_cell_reynolds": a.attrs.get("gas_max_cell_reynolds", 0.0),
+                         "layer_gas_max_cell_reynolds": gas_re})
+            print(f"  gas {'on ' if gas else 'off'}: pack φ = {rows[-1]['pack_packing']:.3f} ({t_pack:.0f} s), "
+                  f"layer φ = {rows[-1]['layer_packing']:.3f} ({t_layer:.0f} s)", flush=True)
+        pd.DataFrame(rows).to_csv(OUT / "powder_gas_on_off.csv", index=False, float_format="%.6g")
+        phis = []
+        for seed in range(3):
+            s = sc.model_copy(deep=True)
+            s.pack.seed, s.roller.seed = 10 + seed, 20 + seed
+            run_pack(s, Path(tmp) / "p.nc", progress=False)
+            phis.append(float(run_layer(s, Path(tmp) / "p.nc", Path(tmp) / "l.nc", progress=False).attrs["layer_packing_fraction"]))
+        print(f"  spread-layer packing fraction over {len(phis)} seeds: {np.mean(phis):.3f} ± {np.std(phis, ddof=1):.3f} "
+              f"(values {', '.join(f'{v:.3f}' for v in phis)})")
+        pd.DataFrame({"seed": range(len(phis)), "layer_packing": phis}).to_csv(OUT / "powder_layer_seeds.csv", index=False)
+
+
+def vof_advection() -> None:
+    """Geometric VOF cases (flow/vof_cases.py): E1, volume error, bounds and cost per cell and step."""
+    import pandas as pd
+    from slmflow.flow import vof_cases as C
+    rows = []
+    for name, fun, sizes in (("reversed_vortex", C.reversed_vortex, (32, 64, 128)), ("zalesak", C.zalesak, (100, 200)),
+                             ("leveque_3d", C.leveque, (32, 64))):
+        for N in sizes:
+            r = {"case": name, "N": N, **fun(N)}
+            rows.append(r)
+            print(f"  {name:16s} N = {N:4d}: E1 = {r['E1']:.3e}, volume error {r['volume_rel_error']:.1e}, "
+                  f"α ∈ [{r['alpha_min']:.1e}, 1 + {r['alpha_max'] - 1:.1e}], {r['steps']} steps, {r['wall_s']:.1f} s "
+                  f"({r['ns_per_cell_step']:.0f} ns per cell-step)", flush=True)
+    pd.DataFrame(rows).to_csv(OUT / "vof_cases.csv", index=False, float_format="%.6g")
+
+
 #: The pressure-tolerance ladder: the grid ladder's track at this cell [µm] with flow.pressure_tol set to
 #: each of these (relative residual); the last is the reference.
 TOL_LADDER_CELL_UM = 5.0
