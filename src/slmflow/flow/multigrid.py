@@ -227,21 +227,19 @@ def _prolong_add(ec, e):
 #: Below this size the serial twins run (jit.PARALLEL_MIN_SIZE says why).
 PARALLEL_MIN_CELLS = PARALLEL_MIN_SIZE
 _operator = by_size(_operator_kernel)
-_rbgs = by_size(_rbgs_kernel)
-# Chosen by hand, not by_size: the prolongation by the fine array (its second argument), and the CG vector
-# kernels once per solve (their parallel reductions sum in another order than the serial ones, and one
+# Chosen by hand, not by_size: the V-cycle's legs pick each level's smoother, residual and prolongation by
+# the level's size (the prolongation by the fine array, its second argument), and the CG vector kernels are
+# picked once per solve (their parallel reductions sum in another order than the serial ones, and one
 # solve keeps one).
-_prolong_serial = serial_copy(_prolong_add)
-
-
-_dot_serial = serial_copy(_dot)
-_rbgs_serial = _rbgs.serial
+_rbgs_serial = serial_copy(_rbgs_kernel)
 _operator_serial = _operator.serial
-#: Arrays a level contributes to the V-cycle's typed list: gx, gy, gz, r, e, b.
-_HIERARCHY = 6
+_prolong_serial = serial_copy(_prolong_add)
+_dot_serial = serial_copy(_dot)
 _mean_after_serial = serial_copy(_mean_after)
 _cg_update_serial = serial_copy(_cg_update)
 _direction_serial = serial_copy(_direction)
+#: Arrays a level contributes to the V-cycle's typed list: gx, gy, gz, r, e, b.
+_HIERARCHY = 6
 
 
 def _apply(p, g, out):
