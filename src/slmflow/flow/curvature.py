@@ -31,6 +31,22 @@ e-fold every ~6 µs from 10 µs on, to 100 m/s at 75 µs. Over the 5×5×5 block
 diluted by the cells whose stencils do not reach it, and the spurious velocity decays instead (1.6e-2 m/s
 at 1 µs, 1.5e-3 at 18 µs, 1.5e-4 at 57 µs).
 In a one-cell-thick slab the transverse direction contributes nothing, giving the 2-D curvature.
+
+Tried and not kept: a fourth-order height function. It used the 5×5 block of columns without its four
+corners, with weights exact for quartic column averages, and corrected h_x, h_xx and h_xy for the
+transverse averaging with the 3×3 differences. From the starting fractions of a sphere it is much better:
+κ/κ0 on R = 5 cells is 0.995–0.999 (sd 5e-4) against 1.009–1.019 (sd 1.8e-3) here. But only 105 of
+the 457 cut cells there have 21 columns that cross the interface; the far columns miss the sphere. With the
+rest filled, the result hangs on the fill's reach:
+- Over the 5×5×5 block (reach 2) the static droplet went unstable (17 m/s by 15 µs).
+- Over the 7×7×7 block (reach 3) it stayed stable to 80 µs. Its currents fell 5× (peak 3.2e-3 m/s,
+  3.6e-4 at 20 µs, 1.1e-5 at 80 µs), and on D = 14 cells 5.7e-3 against 3.0e-2. But on the l = 2
+  oscillating droplet (D = 16 cells) the fill smeared the restoring force: the shape moment came back
+  to only 0.21 of its start after one period (0.92 here), and the measured period was −4.9 % off.
+- The fourth-order value where valid and the 3×3 elsewhere oscillate well (+3.3 %). But the two orders
+  read 1.9 % apart on R = 5, and the static currents grew to 5.5e-2 m/s.
+At D = 25 cells, where the fourth-order stencil is valid almost everywhere, both schemes oscillate
+correctly (+1.7 % against +1.2 %).
 """
 
 from __future__ import annotations
