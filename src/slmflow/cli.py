@@ -1,11 +1,13 @@
 """The ``slmflow`` command. Exit codes: 0 ok, 2 bad input (one line names key, value, what is allowed),
-3 numerical blow-up (the last good restart point is kept), 130 interrupted (restart point kept)."""
+3 numerical blow-up (the last good restart point is kept), 130 interrupted (restart point kept), 141 the
+reader of stdout went away."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -14,10 +16,14 @@ import yaml
 from . import __version__
 from .errors import InputError, NumericalError
 
+#: Exit status when stdout's reader closed the pipe: 128 + SIGPIPE, as the shell reports such a tool.
+EXIT_BROKEN_PIPE = 141
+
 EPILOG = """\
 exit codes: 0 success; 2 bad input (config, material, study or checkpoint file), reported in one line;
 3 numerical blow-up (the message names step and field; the last good restart point <out>.restart.nc
-stays); 130 interrupted (run the same command again to resume from <out>.restart.nc).
+stays); 130 interrupted (run the same command again to resume from <out>.restart.nc); 141 the reader of
+the output went away (as `slmflow cases study | head`), the exit status of a tool killed by SIGPIPE.
 
 examples:
   slmflow validate config/studies/demo.yaml
@@ -51,8 +57,12 @@ def _load_any(path):
 
 
 def _cmd_validate(a):
+    from .materials import load_material
     from .study import Study
     obj = _load_any(a.file)
+    scenes = [c.scene for c in obj.cases] if isinstance(obj, Study) else [obj]
+    for name in sorted({sc.material for sc in scenes}):
+        load_material(name)                     # an unknown material stops every stage: bad input here too
     if isinstance(obj, Study):
         print(f"{a.file}: study {obj.name!r}, {len(obj.cases)} valid cases")
     else:
@@ -218,6 +228,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("slmflow: interrupted; run the same command again to resume from the restart point", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of stdout went away (`slmflow cases study | head`): not an error of ours; stdout is
+        # pointed at devnull so that Python's flush at exit does not raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     return 0
 
 

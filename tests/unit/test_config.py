@@ -59,6 +59,29 @@ def test_cli_bad_yaml_and_missing_file(tmp_path):
     assert r.returncode == 2 and "no such file" in r.stderr
 
 
+def test_validate_rejects_an_unknown_material(tmp_path, small_scene_dict):
+    """validate checks what every stage would stop on: a scene naming no known material is bad input."""
+    small_scene_dict["material"] = "Unobtanium"
+    f = tmp_path / "scene.yaml"
+    f.write_text(yaml.safe_dump(small_scene_dict))
+    r = run_cli("validate", f)
+    assert r.returncode == 2
+    assert "material = 'Unobtanium'" in r.stderr and "Ti6Al4V" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_closed_output_pipe_is_no_traceback():
+    """`slmflow cases study | head`: when the reader goes away the command stops quietly with 141, the
+    status of a tool killed by SIGPIPE (it printed a BrokenPipeError traceback before)."""
+    import subprocess
+    from ..conftest import BIN
+    p = subprocess.Popen([str(BIN / "slmflow"), "cases", str(ROOT / "config" / "studies" / "demo.yaml")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()                                   # the reader is gone before the first line
+    err = p.stderr.read().decode()
+    p.stderr.close()
+    assert p.wait() == 141 and "Traceback" not in err
+
+
 def test_schema_in_sync():
     stored = json.loads((ROOT / "workflow" / "schemas" / "scene.schema.json").read_text())
     assert stored == json.loads(json.dumps(scene_json_schema(), sort_keys=True)), \
