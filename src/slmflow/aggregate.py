@@ -7,11 +7,25 @@ from pathlib import Path
 
 import pandas as pd
 
+from .errors import InputError
 from .study import load_study
 
 MELT_POOL_COLUMNS = ["case", "power_W", "distribution", "flow", "width_um", "depth_um", "length_um",
                      "width_depth_ratio", "height_change_um", "ripple_spacing_um", "ripple_amplitude_um", "peak_T_K",
                      "energy_balance_error", "domain_bound", "wall_s", "cells", "steps"]
+
+
+def read_metrics(f: Path) -> dict:
+    """A metrics.json file as a dict; InputError naming the file when it is missing or not a JSON object."""
+    try:
+        m = json.loads(f.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{f}: no such metrics file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{f}: not a metrics JSON file ({exc.__class__.__name__}: {exc})") from None
+    if not isinstance(m, dict):
+        raise InputError(f"{f}: not a metrics JSON file (a {type(m).__name__}, not an object)")
+    return m
 
 
 def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd.DataFrame:
@@ -21,7 +35,7 @@ def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> 
     for f in metrics_files:
         f = Path(f)
         case_id = f.parents[1].name
-        m = json.loads(f.read_text())
+        m = read_metrics(f)
         row = {"case": case_id, **{k: m.get(k) for k in MELT_POOL_COLUMNS if k != "case"}}
         for axis, value in study.case(case_id).overrides.items():
             col = axis.split(".")[-1]

@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from .errors import InputError  # noqa: E402
 from .io.checkpoint import read_checkpoint  # noqa: E402
 
 
@@ -58,9 +59,22 @@ def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
     _save(fig, out)
 
 
+#: Columns of a melt-pool table (aggregate.MELT_POOL_COLUMNS) the study figure plots.
+STUDY_PLOT_COLUMNS = ["distribution", "power_W", "width_um", "depth_um", "length_um"]
+
+
 def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
     """Width, depth and length against power, one line per distribution (and flow setting)."""
-    df = pd.read_csv(table_csv)
+    try:
+        df = pd.read_csv(table_csv)
+    except FileNotFoundError:
+        raise InputError(f"{table_csv}: no such table") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{table_csv}: not a CSV table ({exc.__class__.__name__})") from None
+    missing = [c for c in STUDY_PLOT_COLUMNS if c not in df]
+    if missing:
+        raise InputError(f"{table_csv}: not a melt-pool table (no column {', '.join(missing)}; "
+                         f"write one with `slmflow table`)")
     fig, axs = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
     groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
     for key, g in df.groupby(groups):

@@ -82,6 +82,25 @@ def test_closed_output_pipe_is_no_traceback():
     assert p.wait() == 141 and "Traceback" not in err
 
 
+def test_table_and_study_plot_reject_foreign_files(tmp_path):
+    """A metrics file that is not JSON, or a table without the melt-pool columns, exits 2 with one line naming
+    the file (both printed a JSONDecodeError / KeyError traceback before)."""
+    study = ROOT / "config" / "studies" / "demo.yaml"
+    metrics = tmp_path / "c1738454570" / "layer00" / "metrics.json"
+    metrics.parent.mkdir(parents=True)
+    metrics.write_text("{not json")
+    out = tmp_path / "table.csv"
+    r = run_cli("table", study, metrics, "--out", out)
+    assert r.returncode == 2 and "not a metrics JSON file" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+    foreign = tmp_path / "other.csv"
+    foreign.write_text("a,b\n1,2\n")
+    figure = tmp_path / "figure.png"
+    r = run_cli("plot", "study", foreign, "--out", figure)
+    assert r.returncode == 2 and "not a melt-pool table" in r.stderr and "power_W" in r.stderr
+    assert "Traceback" not in r.stderr and not figure.exists()
+
+
 def test_schema_in_sync():
     stored = json.loads((ROOT / "workflow" / "schemas" / "scene.schema.json").read_text())
     assert stored == json.loads(json.dumps(scene_json_schema(), sort_keys=True)), \
