@@ -145,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
     s = sub.add_parser("melt", help="run the melt stage of a scene", description=
-                       "Run the melting model of a scene (bare plate, thermal). Writes snapshots every "
+                       "Run the melting model of a scene on a bare plate: the thermal model, and with physics.flow also "
+                       "the melt-pool flow (surface tension, Marangoni, recoil, Darcy). Writes snapshots every "
                        "numerics.checkpoint_every_us, the final state and a diagnostics time series to OUT; "
                        "resumes from OUT's .restart.nc when one with the same config exists.")
     s.add_argument("config", help="scene YAML (see config/README.md)")
