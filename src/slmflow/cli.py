@@ -60,8 +60,7 @@ def _cmd_validate(a):
     from .materials import load_material
     from .study import Study
     obj = _load_any(a.file)
-    scenes = [c.scene for c in obj.cases] if isinstance(obj, Study) else [obj]
-    for name in sorted({sc.material for sc in scenes}):
+    for name in sorted(obj.materials() if isinstance(obj, Study) else {obj.material}):
         load_material(name)                     # an unknown material stops every stage: bad input here too
     if isinstance(obj, Study):
         print(f"{a.file}: study {obj.name!r}, {len(obj.cases)} valid cases")

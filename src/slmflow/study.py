@@ -57,6 +57,10 @@ class Study:
     powder: PowderScene | None = None
     powder_layers: int = 0
 
+    def materials(self) -> set[str]:
+        """The materials its cases and its powder section name (names or paths, as written)."""
+        return {c.scene.material for c in self.cases} | ({self.powder.material} if self.powder is not None else set())
+
     def case(self, case_id: str) -> Case:
         for c in self.cases:
             if c.id == case_id:

@@ -31,6 +31,20 @@ def test_dry_run_of_every_shipped_study(tmp_path):
                 assert f"rule {rule}:" in r.stdout or f"\n{rule} " in r.stdout, rule
 
 
+def test_bad_study_stops_the_pipeline_with_one_line(tmp_path):
+    """A study the slmflow command would reject (here: an unknown material in the powder section only) stops
+    Snakemake before any job, with the command's one line and exit status 2 (a key error printed
+    Snakemake's traceback and status 1; a bad material was found only when its job ran)."""
+    text = (ROOT / "config" / "studies" / "demo.yaml").read_text()
+    head, powder = text.split("\npowder:", 1)
+    study = tmp_path / "bad.yaml"
+    study.write_text(head + "\npowder:" + powder.replace("material: Ti6Al4V", "material: Unobtanium", 1))
+    r = snakemake("-n", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
+                  "--config", f"study={study}")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "slmflow: error: material = 'Unobtanium'" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_lint_clean():
     r = snakemake("--lint")
     assert r.returncode == 0, r.stdout + r.stderr

@@ -1,8 +1,18 @@
 # Builds the sweep from the study file: one chain of jobs per case, case ids from slmflow.study.
+import sys
+
+from slmflow.errors import InputError
+from slmflow.materials import load_material
 from slmflow.study import load_study
 
 STUDY_FILE = config["study"]
-STUDY = load_study(STUDY_FILE)
+try:
+    STUDY = load_study(STUDY_FILE)
+    for _material in sorted(STUDY.materials()):
+        load_material(_material)          # as `slmflow validate`: a bad material stops here, not in a job
+except InputError as exc:                 # bad input: one line and exit status 2, as the slmflow command
+    print(f"slmflow: error: {exc}", file=sys.stderr)
+    sys.exit(2)
 RESULTS = f"results/{STUDY.name}"
 CASES = [c.id for c in STUDY.cases]
 
