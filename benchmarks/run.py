@@ -24,6 +24,8 @@
 (k) The pressure solve's tolerance (flow.pressure_tol 1e-5 … 1e-10) on the 5 µm track of (j): wall time and
     iterations against the pool's change from 1e-10 and the metal volume drift
     → benchmarks/out/speed_vs_error_pressure_tol.csv.
+(l) The same for the implicit viscous solve (flow.viscous_tol 1e-6 … 1e-12, default 1e-10)
+    → benchmarks/out/speed_vs_error_viscous_tol.csv.
 """
 
 from __future__ import annotations
@@ -596,42 +598,46 @@ def vof_advection() -> None:
     pd.DataFrame(rows).to_csv(OUT / "vof_cases.csv", index=False, float_format="%.6g")
 
 
-#: The pressure-tolerance ladder: the grid ladder's track at this cell [µm] with flow.pressure_tol set to
-#: each of these (relative residual); the last is the reference.
+#: The tolerance ladders: the grid ladder's track at this cell [µm] with a solver tolerance (relative
+#: residual) set to each of these; the last is the reference. (k) the pressure solve, (l) the implicit
+#: viscous solve.
 TOL_LADDER_CELL_UM = 5.0
-TOL_LADDER_TOLS = (1e-5, 1e-6, 1e-7, 1e-8, 1e-10)
+TOL_LADDER_TOLS = {"pressure": (1e-5, 1e-6, 1e-7, 1e-8, 1e-10), "viscous": (1e-6, 1e-8, 1e-10, 1e-12)}
 
 
-def pressure_tolerance_ladder() -> None:
-    """Speed against error of the pressure solve's tolerance (flow.pressure_tol, default 1e-8): the same
-    track at each tolerance, wall time and pressure iterations against the pool's change from the tightest
-    tolerance and the metal volume drift → benchmarks/out/speed_vs_error_pressure_tol.csv."""
+def tolerance_ladder(solve: str) -> None:
+    """Speed against error of one solver's tolerance (flow.<solve>_tol): the same track at each tolerance,
+    wall time and that solve's iterations a flow step against the pool's change from the tightest tolerance,
+    and the metal volume drift → benchmarks/out/speed_vs_error_<solve>_tol.csv."""
     import tempfile
     import pandas as pd
     from slmflow.config import Flow, validate_scene
     from slmflow.io.checkpoint import read_checkpoint
     from slmflow.stages.melt import run_melt
+    key = f"{solve}_tol"
+    default = getattr(Flow(), key)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for tol in TOL_LADDER_TOLS:
-            sc = validate_scene(_flow_ladder_scene(TOL_LADDER_CELL_UM, pressure_tol=tol))
+        for tol in TOL_LADDER_TOLS[solve]:
+            sc = validate_scene(_flow_ladder_scene(TOL_LADDER_CELL_UM, **{key: tol}))
             ds = read_checkpoint(run_melt(sc, Path(tmp) / f"t{tol:g}.nc", progress=False))
-            row = {"pressure_tol": tol, **_flow_ladder_row(ds)}
+            row = {key: tol, **_flow_ladder_row(ds),
+                   f"{solve}_iterations_per_flow_step": ds.attrs[f"flow_{solve}_iterations"] / max(ds.attrs["flow_steps"], 1)}
             rows.append(row)
-            print(f"  tol {tol:g}{' (default)' if tol == Flow().pressure_tol else ''}: {row['wall_s']:.0f} s, "
-                  f"{row['pressure_iterations_per_flow_step']:.1f} pressure iterations a flow step; pool W×D×L "
+            print(f"  {key} {tol:g}{' (default)' if tol == default else ''}: {row['wall_s']:.0f} s, "
+                  f"{row[f'{solve}_iterations_per_flow_step']:.1f} {solve} iterations a flow step; pool W×D×L "
                   f"{row['width_um']:.2f}×{row['depth_um']:.2f}×{row['length_um']:.2f} µm, metal volume drift "
                   f"{row['volume_drift']:.1e}, energy closure {row['energy_balance_error']:.1e}", flush=True)
     df = pd.DataFrame(rows)
     _changes_from_last(df)
     OUT.mkdir(parents=True, exist_ok=True)
-    df.to_csv(OUT / "speed_vs_error_pressure_tol.csv", index=False, float_format="%.6g")
+    df.to_csv(OUT / f"speed_vs_error_{key}.csv", index=False, float_format="%.6g")
     ref = df.iloc[-1]
     for _, r in df.iloc[:-1].iterrows():
-        print(f"  tol {r.pressure_tol:g} vs {ref.pressure_tol:g}: width {r.width_rel_change:+.2%}, depth "
+        print(f"  {key} {r[key]:g} vs {ref[key]:g}: width {r.width_rel_change:+.2%}, depth "
               f"{r.depth_rel_change:+.2%}, length {r.length_rel_change:+.2%}, peak T {r.peak_T_rel_change:+.2%} at "
               f"{r.wall_s / ref.wall_s:.2f}× the cost")
-    print(f"  wrote {OUT / 'speed_vs_error_pressure_tol.csv'}")
+    print(f"  wrote {OUT / f'speed_vs_error_{key}.csv'}")
 
 
 def main() -> None:
@@ -660,7 +666,9 @@ def main() -> None:
     print("(j) speed vs error: melt-pool flow grid ladder")
     flow_grid_ladder()
     print("(k) speed vs error: the pressure solve's tolerance")
-    pressure_tolerance_ladder()
+    tolerance_ladder("pressure")
+    print("(l) speed vs error: the implicit viscous solve's tolerance")
+    tolerance_ladder("viscous")
 
 
 if __name__ == "__main__":

@@ -40,13 +40,15 @@ def test_flow_track_conserves_metal_and_energy(tmp_path, flow_scene):
     print(f"metal volume drift {drift:.1e}; α1 in [{a.min():.1e}, {a.max() - 1:+.1e} + 1]; energy closure "
           f"{err:.1e}; {flow_steps} flow steps of {steps}; active region {active:.0%} of the grid; "
           f"max speed {ds['max_speed'].values.max():.2f} m/s; "
-          f"{ds.attrs['flow_pressure_iterations'] / flow_steps:.1f} pressure iterations a flow step")
+          f"{ds.attrs['flow_pressure_iterations'] / flow_steps:.1f} pressure and "
+          f"{ds.attrs['flow_viscous_iterations'] / flow_steps:.1f} viscous iterations a flow step")
     assert drift <= 1e-10
     assert a.min() >= -1e-12 and a.max() <= 1 + 1e-12
     assert err <= 1e-2
     assert 0 < flow_steps < steps, "no flow step may run before the plate melts"
     assert active < 1.0
     assert ds.attrs["flow_pressure_iterations"] >= flow_steps, "every flow step solves for the pressure"
+    assert ds.attrs["flow_viscous_iterations"] >= flow_steps, "and for the implicit viscous velocity"
     assert ds["max_speed"].values.max() > 0.01, "the melt must move"
     for v in ("state_u", "state_v", "state_w", "state_p"):
         assert np.isfinite(ds[v].values).all()
@@ -134,7 +136,7 @@ def test_flow_resume_matches_uninterrupted(tmp_path, flow_scene):
     res = read_checkpoint(run_melt(sc, out, progress=False))
     for v in ("state_T", "state_h", "alpha1", "state_u", "state_v", "state_w", "state_p", "balance_error"):
         xr.testing.assert_identical(ref[v], res[v])
-    for a in ("steps", "flow_steps", "flow_pressure_iterations"):
+    for a in ("steps", "flow_steps", "flow_pressure_iterations", "flow_viscous_iterations"):
         assert res.attrs[a] == ref.attrs[a], a
 
 

@@ -62,6 +62,7 @@ class MeltFlow:
         self.substeps = 1               # sub-steps the last flow step needed
         self.active_cells = 0           # Σ over flow steps of the active region's cells (the saving)
         self.pressure_iterations = 0    # Σ of the pressure solves' iterations, retried sub-steps included (the cost)
+        self.viscous_iterations = 0     # the same for the implicit viscous solves (CG iterations)
 
     @property
     def term_names(self) -> list[str]:
@@ -124,6 +125,7 @@ class MeltFlow:
                 self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
                 dissipated += self.solver.stats["dissipated_J"]
                 self.pressure_iterations += self.solver.stats["pressure_iterations"]
+                self.viscous_iterations += self.solver.stats["viscous_iterations"]
                 T_old[:] = Tb
                 bad = temperature_of(hb, f, T_old, tb.h1, tb.rho_c2, tb.T0, tb.dT, Tb)   # Tb ← T(h, α1)
                 if bad or not math.isfinite(self.solver.umax) or \

@@ -127,7 +127,7 @@ def build_dataset(model: MeltModel, rec: Record, wall: float, complete: bool, st
                                {"units": "1", "long_name": "metal volume fraction α1 (snapshot)"})
         fs = model.flow
         flow = {"flow_steps": fs.flow_steps, "flow_active_cells": fs.active_cells, "flow_sweeps": fs.solver.sweeps,
-                "flow_pressure_iterations": fs.pressure_iterations,
+                "flow_pressure_iterations": fs.pressure_iterations, "flow_viscous_iterations": fs.viscous_iterations,
                 "flow_force_accel": fs.solver.force_accel, "flow_umax": fs.solver.umax}
     sc = model.scene
     tl = model.tally
@@ -163,6 +163,7 @@ def _resume(model: MeltModel, rec: Record, ds: xr.Dataset) -> None:
         model.flow.flow_steps = int(ds.attrs["flow_steps"])
         model.flow.active_cells = int(ds.attrs["flow_active_cells"])
         model.flow.pressure_iterations = int(ds.attrs.get("flow_pressure_iterations", 0))   # older checkpoints: 0
+        model.flow.viscous_iterations = int(ds.attrs.get("flow_viscous_iterations", 0))
         model.flow.solver.sweeps = int(ds.attrs["flow_sweeps"])
         model.flow.solver.force_accel = float(ds.attrs["flow_force_accel"])
         model.flow.solver.umax = float(ds.attrs["flow_umax"])
