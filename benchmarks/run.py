@@ -313,7 +313,8 @@ def _flow_ladder_row(ds) -> dict:
     ejected = a["ejected_volume_m3"] / float(ds["x"][1] - ds["x"][0]) ** 3    # lid and vapour, in cells
     row = {"cells": int(a["cells"]), "steps": int(a["steps"]), "flow_steps": int(a["flow_steps"]),
            "wall_s": float(a["wall_time_s"]),
-           "pressure_iterations_per_flow_step": a["flow_pressure_iterations"] / max(a["flow_steps"], 1),
+           **{f"{solve}_iterations_per_flow_step": a[f"flow_{solve}_iterations"] / max(a["flow_steps"], 1)
+              for solve in ("pressure", "viscous")},
            "peak_T_K": float(ds["peak_T"].values[late].mean()),
            "max_speed_m_per_s": float(ds["max_speed"].values[late].max()),
            "volume_drift": float(abs(ds["alpha1"].values.sum() + ejected - a0.sum()) / a0.sum()),
@@ -621,8 +622,7 @@ def tolerance_ladder(solve: str) -> None:
         for tol in TOL_LADDER_TOLS[solve]:
             sc = validate_scene(_flow_ladder_scene(TOL_LADDER_CELL_UM, **{key: tol}))
             ds = read_checkpoint(run_melt(sc, Path(tmp) / f"t{tol:g}.nc", progress=False))
-            row = {key: tol, **_flow_ladder_row(ds),
-                   f"{solve}_iterations_per_flow_step": ds.attrs[f"flow_{solve}_iterations"] / max(ds.attrs["flow_steps"], 1)}
+            row = {key: tol, **_flow_ladder_row(ds)}
             rows.append(row)
             print(f"  {key} {tol:g}{' (default)' if tol == default else ''}: {row['wall_s']:.0f} s, "
                   f"{row[f'{solve}_iterations_per_flow_step']:.1f} {solve} iterations a flow step; pool W×D×L "

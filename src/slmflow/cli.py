@@ -60,11 +60,10 @@ def _cmd_validate(a):
     from .materials import load_material
     from .study import Study
     obj = _load_any(a.file)
-    for name in sorted(obj.materials() if isinstance(obj, Study) else {obj.material}):
-        load_material(name)                     # an unknown material stops every stage: bad input here too
-    if isinstance(obj, Study):
+    if isinstance(obj, Study):                  # load_study has loaded its materials
         print(f"{a.file}: study {obj.name!r}, {len(obj.cases)} valid cases")
     else:
+        load_material(obj.material)             # an unknown material stops every stage: bad input here too
         print(f"{a.file}: valid scene, grid (z, y, x) = {obj.domain.shape}")
 
 

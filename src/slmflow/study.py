@@ -28,6 +28,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .config import PowderScene, Scene, format_validation_error, read_yaml, validate_powder_scene, validate_scene
 from .errors import InputError
+from .materials import load_material
 
 
 class StudySpec(BaseModel):
@@ -114,7 +115,10 @@ def load_study(path: str | Path) -> Study:
     if len(set(ids)) != len(ids):
         raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis)")
     powder = validate_powder_scene(spec.powder, f"{path} [powder]") if spec.powder is not None else None
-    return Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0)
+    study = Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0)
+    for name in sorted(study.materials()):     # a material no stage can load makes the study invalid too
+        load_material(name)
+    return study
 
 
 def load_powder_any(path: str | Path) -> PowderScene:

@@ -2,14 +2,11 @@
 import sys
 
 from slmflow.errors import InputError
-from slmflow.materials import load_material
 from slmflow.study import load_study
 
 STUDY_FILE = config["study"]
 try:
-    STUDY = load_study(STUDY_FILE)
-    for _material in sorted(STUDY.materials()):
-        load_material(_material)          # as `slmflow validate`: a bad material stops here, not in a job
+    STUDY = load_study(STUDY_FILE)        # checks its materials too: a bad one stops here, not in a job
 except InputError as exc:                 # bad input: one line and exit status 2, as the slmflow command
     print(f"slmflow: error: {exc}", file=sys.stderr)
     sys.exit(2)
