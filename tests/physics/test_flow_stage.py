@@ -229,3 +229,45 @@ def test_marangoni_widens_the_pool(tmp_path):
           f"Marangoni flow {f['width_um']:.0f}×{f['depth_um']:.0f} µm (W/D {f['width_depth_ratio']:.2f})")
     assert f["width_depth_ratio"] >= MIN_WIDENING * c["width_depth_ratio"]
     assert f["width_um"] > c["width_um"] and f["depth_um"] < c["depth_um"]
+
+
+def test_a_cell_joining_the_active_region_starts_at_its_neighbours_pressure():
+    """The active box grows and moves with the pool. Its pressure has zero mean over the box, so the gas in
+    it sits at some −10⁴ Pa beside a recoil-driven pool; a cell that joins the box must start there, not at
+    0, or the next predictor's ∇pⁿ across the old edge drives the gas at 10² m/s (measured on a 5 µm
+    μs = 10^7.5 track, which then failed). MeltFlow keeps the pressure extended past the box by its nearest
+    box cell; here a molten droplet in balance grows its box by two cells a side and its speed stays at the
+    spurious-current level."""
+    from slmflow.flow.melt_flow import MeltFlow
+    from slmflow.flow.plic import volume_fraction_of
+    from slmflow.materials import build_tables, load_material
+    from slmflow.thermal import enthalpy_of
+    sc = validate_scene({"domain": {"size_um": [120, 120, 120], "cell_um": 4, "substrate_um": 8},
+                         "laser": {"power_W": 100, "radius_um": 40, "speed_m_per_s": 1.0},
+                         "scan": {"start_um": [40, 48], "length_um": 10},
+                         "physics": {"flow": True, "recoil": False, "marangoni": False},
+                         "flow": {"gravity_m_per_s2": 0.0}, "numerics": {"t_end_us": 1, "checkpoint_every_us": 1}})
+    mat = load_material("Ti6Al4V")
+    tb = build_tables(mat)
+    h, R, n = 4e-6, 20e-6, 30
+    x = (np.arange(n) + 0.5) * h
+    c = (60.3e-6, 59.6e-6, 60.2e-6)
+    f = volume_fraction_of(lambda X, Y, Z: R - np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2),
+                           8, x, x, x, h, h, h)
+    T = np.full(f.shape, mat.spec.liquidus_K + 100.0)
+    hv = np.empty_like(T)
+    enthalpy_of(T, f, tb.h1, tb.rho_c2, tb.T0, tb.dT, hv)
+    flow = MeltFlow(sc, mat, tb, f.shape, h)
+    small, big = (slice(7, 23),) * 3, (slice(5, 25),) * 3
+    for _ in range(6):
+        flow.box = small
+        flow.step(f, T, hv, 2e-8)
+    p, speed = flow.state.p.copy(), flow.solver.umax
+    inside = p[small]
+    assert np.ptp(inside) > 1e4, "the droplet's Laplace pressure"
+    clamp = [np.clip(np.arange(n), s.start, s.stop - 1) for s in small]
+    assert np.array_equal(p, p[np.ix_(*clamp)]), "outside the box: the nearest box cell's pressure"
+    flow.box = big
+    flow.step(f, T, hv, 2e-8)
+    print(f"droplet: max speed {speed:.2e} m/s in its box, {flow.solver.umax:.2e} m/s after the box grew")
+    assert flow.solver.umax <= 2 * speed

@@ -2,7 +2,10 @@
 
 Holds the velocities and pressure of the whole grid (zero outside the active region) and, each step,
 copies the active box (active_region.py) out, runs one flow step on it with walls on its six sides,
-and copies α1, the enthalpy, T and the velocities back. A step whose own velocity breaks the advection
+and copies α1, the enthalpy, T and the velocities back. The pressure is kept on the whole grid, extended
+outside the box by its nearest box cell: the box grows and moves with the pool, and a cell that joins it
+must start at its neighbours' pressure (the incremental projection takes the step's ∇pⁿ from it; a zero
+there, beside a gas at −10⁴ Pa of the box's zero mean, drives the gas at 10² m/s). A step whose own velocity breaks the advection
 CFL (its size was chosen from uⁿ) is redone from the copies in 2, 4, … sub-steps. The model knows nothing
 of files.
 
@@ -103,6 +106,7 @@ class MeltFlow:
         if box is None:
             for x in self.state.U:
                 x[:] = 0.0
+            self.state.p[:] = 0.0
             return 0.0
         U0 = []
         for a, x in enumerate(self.state.U):
@@ -146,8 +150,7 @@ class MeltFlow:
         for a, x in enumerate(self.state.U):
             x[:] = 0.0
             x[face_slices(box, a)] = st.U[a]
-        self.state.p[:] = 0.0
-        self.state.p[box] = st.p
+        self.state.p[:] = np.pad(st.p, [(s.start, n - s.stop) for s, n in zip(box, alpha.shape)], mode="edge")
         self.flow_steps += 1
         self.active_cells += f.size
         return dissipated

@@ -122,7 +122,7 @@ def build_dataset(model: MeltModel, rec: Record, wall: float, complete: bool, st
                                                   attrs={"units": "m", "long_name": f"{axis} of cell face"})
         for name, a, dims, ln in FLOW_VARS:
             data[name] = (dims, model.flow.state.U[a], {"units": "m s-1", "long_name": ln + " (restart state)"})
-        data["state_p"] = (dims3, model.flow.state.p, {"units": "Pa", "long_name": "pressure (restart state, zero mean over the active region)"})
+        data["state_p"] = (dims3, model.flow.state.p, {"units": "Pa", "long_name": "pressure (restart state, zero mean over the active region, extended past it by its nearest cell)"})
         data["alpha1_snap"] = (("time", *dims3), np.stack(rec.snap_alpha).astype(np.float32),
                                {"units": "1", "long_name": "metal volume fraction α1 (snapshot)"})
         fs = model.flow
