@@ -230,3 +230,40 @@ def test_dissipation_is_the_work_of_the_viscous_operator():
     phi = dissipation(U, mu, h).sum() * h ** 3
     print(f"dissipation {phi:.6e} W vs viscous work {work:.6e} W")
     assert phi == pytest.approx(work, rel=1e-12)
+
+
+def test_viscous_heat_never_exceeds_the_kinetic_energy_a_step_removes():
+    """A gas vortex (1 m/s) sweeps past wisps of solid-like metal: cells of α1 = 1e-4 at μs = 10^7.5 Pa s,
+    i.e. μ ≈ 3·10³ Pa s in a cell that is almost all gas, as the VOF leaves above a plate. With no force
+    acting, the step's heat is the work of its viscous solve, so it cannot exceed the kinetic energy
+    the step removes: ½Σρ_f|uⁿ|² − ½Σρ_f|uⁿ⁺¹|² = ΦΔt + ½Σρ_f|u* − uⁿ|² + ½Σρ_f|uⁿ⁺¹ − u*|² (implicit Euler, then
+    a projection orthogonal in the ρ_f norm). Evaluated on uⁿ⁺¹, Φ put the projection's strain of the
+    wisps into them: 2.5·10⁴ times that kinetic energy here (0.92 of it now), and 2·10⁴ K within a few
+    steps of a 5 µm track."""
+    from slmflow.flow.projection import face_density
+    from slmflow.flow.solver import Energy
+    from slmflow.thermal import enthalpy_of
+    shape, h, dt = (16, 16, 4), 5e-6, 1e-7
+    nz, ny, nx = shape
+    f = np.zeros(shape)
+    f[4::3, 3::4, :] = 1e-4                       # the wisps, in the vortex's shear
+    T = np.full(shape, 1000.0)                    # below the solidus: μ1 = μs
+    props = _props(10 ** 7.5)
+    # a divergence-free vortex in the (z, y) plane from a stream function that vanishes on the walls
+    zn, yn = np.arange(nz + 1) / nz, np.arange(ny + 1) / ny
+    psi = (1.0 * h * nz / np.pi) * np.sin(np.pi * zn)[:, None] * np.sin(np.pi * yn)[None, :]
+    st = FlowState.zeros(shape)
+    st.U[0][:] = ((psi[:, 1:] - psi[:, :-1]) / h)[:, :, None]
+    st.U[1][:] = (-(psi[1:, :] - psi[:-1, :]) / h)[:, :, None]
+    rho_f = face_density(f, props.rho1, props.rho2)
+    kinetic = lambda U: 0.5 * sum((r * u ** 2).sum() for r, u in zip(rho_f, U)) * h ** 3  # noqa: E731
+    K0 = kinetic(st.U)
+    tb = build_tables(TI)
+    hv = np.zeros(shape)
+    enthalpy_of(T, f, tb.h1, tb.rho_c2, tb.T0, tb.dT, hv)
+    solver = FlowSolver(props, FlowTerms(advection=False, surface_tension=False, marangoni=False, recoil=False,
+                                         darcy=False, gravity=False), h)
+    solver.step(st, f, T, dt, Energy(hv, tb.h1, tb.rho_c2, tb.T0, tb.dT))
+    lost, heat = K0 - kinetic(st.U), solver.stats["dissipated_J"]
+    print(f"kinetic energy {K0:.3e} J, lost in the step {lost:.3e} J, viscous heat {heat:.3e} J")
+    assert 0.0 < heat <= lost

@@ -19,7 +19,7 @@ or a verification case's box).
    moves is the VOF's, so metal keeps its momentum beside a fast light gas) [physics.advection]; where the
    new velocity would take a sweep past Courant ½ (the step size was chosen from uⁿ), the advection is
    sub-cycled in equal parts so α1 stays bounded. The velocity a step leaves is the advected one
-7. viscous dissipation Φ Δt into the enthalpy
+7. viscous dissipation Φ(u*) Δt into the enthalpy: the work of step 4's solve, on its own velocity u*
 
 Stable time step: the minimum over the active terms' own limits (stable_dt): advection (CFL 1 of the
 explicit scheme, and the VOF's sweep Courant ≤ ½), capillary waves (Brackbill) when surface tension is on,
@@ -223,6 +223,10 @@ class FlowSolver:
         diag = tuple(r / dt + (D_f[a] if D_f is not None else 0.0) for a, r in enumerate(rho_f))
         visc = ViscousSolve(mu, diag, h)
         visc.solve(tuple(rhs), U, tol=self.viscous_tol)
+        # the heat of step 7 is the work of this solve, so it takes u* (the velocity the viscous operator acted
+        # on): the projection's correction strains a nearly empty cell of solid-like μ (α1 ~ 1e-4, μ ~ 10³ Pa s)
+        # that the solve had kept rigid, and Φ(uⁿ⁺¹) there heated it past 2·10⁴ K in a few steps (measured)
+        q = dissipation(U, mu, h, visc.E) * dt if energy is not None else None
         # 5. projection
         beta = tuple(1.0 / (r + (dt * D_f[a] if D_f is not None else 0.0)) for a, r in enumerate(rho_f))
         div = np.empty_like(f)
@@ -259,8 +263,7 @@ class FlowSolver:
             self.sweeps += 1
         # 7. dissipation
         dissipated = 0.0
-        if energy is not None:
-            q = dissipation(adv_U, mu, h, visc.E) * dt      # the viscous solve's edge viscosities
+        if q is not None:
             energy.hv += q
             dissipated = float(q.sum()) * h ** 3
         self.umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in U)
