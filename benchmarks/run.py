@@ -26,6 +26,9 @@
     → benchmarks/out/speed_vs_error_pressure_tol.csv.
 (l) The same for the implicit viscous solve (flow.viscous_tol 1e-6 … 1e-12, default 1e-10)
     → benchmarks/out/speed_vs_error_viscous_tol.csv.
+(m) Hard case, the solid-like viscosity μs = 10^7.5 Pa s (issue 3 §4) against the paper's 1.41 Pa s on a
+    5 µm 150 W track (the 10 µm test's scene, ~12 min): closure, bounds, cost and the pool's change
+    → benchmarks/out/hard_case_solid_viscosity.csv.
 """
 
 from __future__ import annotations
@@ -303,11 +306,11 @@ def _flow_ladder_scene(dx: float, **flow) -> dict:
             "numerics": {"t_end_us": FLOW_LADDER_T_END_US, "checkpoint_every_us": 20}}
 
 
-def _flow_ladder_row(ds) -> dict:
-    """Cost and result of one ladder run: pool sizes averaged after FLOW_LADDER_SETTLED_US, metal volume and
-    energy closure."""
+def _flow_ladder_row(ds, settled_us: float = FLOW_LADDER_SETTLED_US) -> dict:
+    """Cost and result of one ladder run: pool sizes averaged after settled_us, metal volume and energy
+    closure."""
     from slmflow.diagnostics import metal_at_lid
-    late = ds["diag_time"].values >= FLOW_LADDER_SETTLED_US * 1e-6
+    late = ds["diag_time"].values >= settled_us * 1e-6
     a = ds.attrs
     a0 = ds["alpha1_snap"].values[0].astype(float)
     ejected = a["ejected_volume_m3"] / float(ds["x"][1] - ds["x"][0]) ** 3    # lid and vapour, in cells
@@ -640,6 +643,56 @@ def tolerance_ladder(solve: str) -> None:
     print(f"  wrote {OUT / f'speed_vs_error_{key}.csv'}")
 
 
+#: (m): the solid-like viscosity of issue 3 §4 (Pa s) and the scene it runs on (tests' small_scene_dict at 5 µm).
+SOLID_LIKE_MU_PA_S = 3.1623e7
+HARD_VISCOSITY_SCENE = {"domain": {"size_um": [300, 160, 120], "cell_um": 5, "substrate_um": 80},
+                        "laser": {"power_W": 150, "radius_um": 40, "distribution": "gaussian", "speed_m_per_s": 1.0,
+                                  "absorptivity": 0.5},
+                        "scan": {"start_um": [60, 80], "length_um": 180},
+                        "physics": {"flow": True, "evaporation": False, "radiation": False, "convection": False},
+                        "numerics": {"t_end_us": 80, "checkpoint_every_us": 40}}
+#: (m): its pool sizes are the mean from this time on [µs].
+HARD_VISCOSITY_SETTLED_US = 60.0
+
+
+def hard_case_solid_viscosity() -> None:
+    """(m): μs = 10^7.5 Pa s against the default 1.41 Pa s on the same 5 µm track → hard_case_solid_viscosity.csv."""
+    import tempfile
+    import pandas as pd
+    from slmflow.config import validate_scene
+    from slmflow.io.checkpoint import read_checkpoint
+    from slmflow.materials import load_material
+    from slmflow.stages.melt import run_melt
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        default = load_material("Ti6Al4V").spec
+        text = (ROOT / "config" / "materials" / "Ti6Al4V.yaml").read_text()
+        key = f"viscosity_solidus_Pa_s: {default.viscosity_solidus_Pa_s:g}"
+        assert key in text, key
+        stiff = Path(tmp) / "Ti6Al4V_mu7.5.yaml"
+        stiff.write_text(text.replace(key, f"viscosity_solidus_Pa_s: {SOLID_LIKE_MU_PA_S:g}"))
+        for mu, material in ((default.viscosity_solidus_Pa_s, "Ti6Al4V"), (SOLID_LIKE_MU_PA_S, str(stiff))):
+            sc = validate_scene({"material": material, **HARD_VISCOSITY_SCENE})
+            ds = read_checkpoint(run_melt(sc, Path(tmp) / f"mu{mu:g}.nc", progress=False))
+            row = {"mu_solidus_Pa_s": mu, **_flow_ladder_row(ds, HARD_VISCOSITY_SETTLED_US), "peak_T_max_K": float(ds["peak_T"].values.max()),
+                   "alpha1_min": float(ds["alpha1"].values.min()), "alpha1_max": float(ds["alpha1"].values.max())}
+            rows.append(row)
+            print(f"  μs {mu:.3g} Pa s: {row['wall_s']:.0f} s, {row['flow_steps']} flow steps, "
+                  f"{row['viscous_iterations_per_flow_step']:.0f} viscous and {row['pressure_iterations_per_flow_step']:.1f} "
+                  f"pressure iterations a flow step; pool W×D×L {row['width_um']:.1f}×{row['depth_um']:.1f}×"
+                  f"{row['length_um']:.1f} µm, peak T {row['peak_T_max_K']:.0f} K, max |u| {row['max_speed_m_per_s']:.1f} m/s, "
+                  f"α1 in [{row['alpha1_min']:.1e}, 1{row['alpha1_max'] - 1:+.1e}], volume drift {row['volume_drift']:.1e}, "
+                  f"energy closure {row['energy_balance_error']:.1e}", flush=True)
+    df = pd.DataFrame(rows)
+    _changes_from_last(df)
+    OUT.mkdir(parents=True, exist_ok=True)
+    df.to_csv(OUT / "hard_case_solid_viscosity.csv", index=False, float_format="%.6g")
+    r, ref = df.iloc[0], df.iloc[-1]
+    print(f"  μs 1.41 against 10^7.5: width {r.width_rel_change:+.1%}, depth {r.depth_rel_change:+.1%}, length "
+          f"{r.length_rel_change:+.1%} at {r.wall_s / ref.wall_s:.2f}× the cost")
+    print(f"  wrote {OUT / 'hard_case_solid_viscosity.csv'}")
+
+
 def main() -> None:
     import numba
     print(f"numba threads: {numba.get_num_threads()}")
@@ -669,6 +722,8 @@ def main() -> None:
     tolerance_ladder("pressure")
     print("(l) speed vs error: the implicit viscous solve's tolerance")
     tolerance_ladder("viscous")
+    print("(m) hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm")
+    hard_case_solid_viscosity()
 
 
 if __name__ == "__main__":

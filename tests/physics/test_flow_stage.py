@@ -142,21 +142,26 @@ def test_flow_resume_matches_uninterrupted(tmp_path, flow_scene):
 
 def test_hard_case_solid_like_viscosity_track(tmp_path, flow_scene):
     """μs = 10^7.5 Pa s, the experimental solid-like viscosity the paper could not afford (it used 1.41), on
-    a melting track at the default cfl: no NaN, α1 bounded, metal volume and energy closed (issue 3 §4).
+    the issue's 200 W track at the default cfl: no NaN, α1 bounded, metal volume and energy closed (issue 3 §4).
     Before flow steps were redone in sub-steps when their own result broke the advection CFL, this blew up
-    after ~35 µs at cfl 0.5 and 0.9 (the gas beside the moving melt went from 3 to 100+ m/s in one step)."""
+    after ~35 µs at cfl 0.5 and 0.9 (the gas beside the moving melt went from 3 to 100+ m/s in one step).
+    The same at 5 µm and 150 W (15 min, so `make bench` (m) runs it) stopped with cells off the property
+    table until the viscous heat was taken from u* and a cell joining the active box started at its
+    neighbours' pressure (the two tests above)."""
     text = (ROOT / "config" / "materials" / "Ti6Al4V.yaml").read_text()
     mat = tmp_path / "Ti6Al4V_mu7.5.yaml"
     mat.write_text(text.replace("viscosity_solidus_Pa_s: 1.41", "viscosity_solidus_Pa_s: 3.1623e7"))
     flow_scene["material"] = str(mat)
+    flow_scene["laser"]["power_W"] = 200
     flow_scene["numerics"]["t_end_us"] = 60
     ds = read_checkpoint(run_melt(validate_scene(flow_scene), tmp_path / "m.nc", progress=False))
     a0, a = ds["alpha1_snap"].values[0].astype(float), ds["alpha1"].values
     out = _ejected_cells(ds)
     drift = abs(a.sum() + out - a0.sum()) / a0.sum()    # the metal that left as vapour is booked (flow/vapour.py)
     err = np.abs(ds["balance_error"].values).max()
-    print(f"μs = 10^7.5: volume drift {drift:.1e}, energy closure {err:.1e}, {ds.attrs['flow_steps']} flow steps, "
-          f"max speed {ds['max_speed'].values.max():.2f} m/s")
+    print(f"μs = 10^7.5: volume drift {drift:.1e}, energy closure {err:.1e}, "
+          f"{ds.attrs['flow_steps']} flow steps, max speed {ds['max_speed'].values.max():.2f} m/s, "
+          f"peak T {ds['peak_T'].values.max():.0f} K")
     assert all(np.isfinite(ds[v].values).all() for v in ("state_u", "state_v", "state_w", "state_T"))
     assert a.min() >= -1e-12 and a.max() <= 1 + 1e-12
     assert drift <= 1e-10 and err <= 1e-2
