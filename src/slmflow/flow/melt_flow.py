@@ -1,11 +1,11 @@
 """The melt stage's flow: the FlowSolver run on the active region of the whole domain.
 
-Holds the velocities and pressure of the whole grid (zero outside the active region) and, each step,
+Holds the velocities (zero outside the active region) and the pressure of the whole grid and, each step,
 copies the active box (active_region.py) out, runs one flow step on it with walls on its six sides,
-and copies α1, the enthalpy, T and the velocities back. The pressure is kept on the whole grid, extended
-outside the box by its nearest box cell: the box grows and moves with the pool, and a cell that joins it
-must start at its neighbours' pressure (the incremental projection takes the step's ∇pⁿ from it; a zero
-there, beside a gas at −10⁴ Pa of the box's zero mean, drives the gas at 10² m/s). A step whose own velocity breaks the advection
+and copies α1, the enthalpy, T and the velocities back. The pressure is kept extended outside the box by
+its nearest box cell: the box grows and moves with the pool, and a cell that joins it must start at its
+neighbours' pressure (the incremental projection takes the step's ∇pⁿ from it; a zero there, beside a gas
+at −10⁴ Pa of the box's zero mean, drives the gas at 10² m/s). A step whose own velocity breaks the advection
 CFL (its size was chosen from uⁿ) is redone from the copies in 2, 4, … sub-steps. The model knows nothing
 of files.
 
