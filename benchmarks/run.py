@@ -27,7 +27,7 @@
 (l) The same for the implicit viscous solve (flow.viscous_tol 1e-6 … 1e-12, default 1e-10)
     → benchmarks/out/speed_vs_error_viscous_tol.csv.
 (m) Hard case, the solid-like viscosity μs = 10^7.5 Pa s (issue 3 §4) against the paper's 1.41 Pa s on a
-    5 µm 150 W track (the 10 µm test's scene, ~12 min): closure, bounds, cost and the pool's change
+    5 µm 150 W track (the 10 µm test's scene, ~16 min): closure, bounds, cost and the pool's change
     → benchmarks/out/hard_case_solid_viscosity.csv.
 """
 
@@ -328,19 +328,24 @@ def _flow_ladder_row(ds, settled_us: float = FLOW_LADDER_SETTLED_US) -> dict:
     return row
 
 
-def _changes_from_last(df) -> None:
-    """Adds <name>_rel_change columns: each row against the last (the reference)."""
+def _table_against_last(rows: list[dict], csv_name: str):
+    """The rows as a table with <name>_rel_change columns (each row against the last, the reference),
+    written to benchmarks/out/csv_name; returns the table."""
+    import pandas as pd
+    df = pd.DataFrame(rows)
     ref = df.iloc[-1]
     for name in ("width", "depth", "length", "peak_T"):
         col = f"{name}_um" if name != "peak_T" else "peak_T_K"
         df[f"{name}_rel_change"] = df[col] / ref[col] - 1
+    OUT.mkdir(parents=True, exist_ok=True)
+    df.to_csv(OUT / csv_name, index=False, float_format="%.6g")
+    return df
 
 
 def flow_grid_ladder() -> None:
     """Issue 3 §6: the flow solver on a grid ladder, wall time against the melt pool's change from the
     finest grid → benchmarks/out/speed_vs_error_flow.csv and .png."""
     import tempfile
-    import pandas as pd
     from slmflow.config import validate_scene
     from slmflow.io.checkpoint import read_checkpoint
     from slmflow.stages.melt import run_melt
@@ -356,11 +361,8 @@ def flow_grid_ladder() -> None:
                   f"peak T {row['peak_T_K']:.0f} K, max |u| {row['max_speed_m_per_s']:.1f} m/s, "
                   f"energy closure {row['energy_balance_error']:.1e}, metal cells at the lid {row['metal_cells_at_lid']}",
                   flush=True)
-    df = pd.DataFrame(rows)
-    _changes_from_last(df)
+    df = _table_against_last(rows, "speed_vs_error_flow.csv")
     ref = df.iloc[-1]
-    OUT.mkdir(parents=True, exist_ok=True)
-    df.to_csv(OUT / "speed_vs_error_flow.csv", index=False, float_format="%.6g")
     for _, r in df.iloc[:-1].iterrows():
         print(f"  {r.cell_um:g} µm vs {ref.cell_um:g} µm: width {r.width_rel_change:+.1%}, depth {r.depth_rel_change:+.1%}, "
               f"length {r.length_rel_change:+.1%}, peak T {r.peak_T_rel_change:+.1%} at {r.wall_s / ref.wall_s:.2f}× the cost")
@@ -614,7 +616,6 @@ def tolerance_ladder(solve: str) -> None:
     wall time and that solve's iterations a flow step against the pool's change from the tightest tolerance,
     and the metal volume drift → benchmarks/out/speed_vs_error_<solve>_tol.csv."""
     import tempfile
-    import pandas as pd
     from slmflow.config import Flow, validate_scene
     from slmflow.io.checkpoint import read_checkpoint
     from slmflow.stages.melt import run_melt
@@ -631,10 +632,7 @@ def tolerance_ladder(solve: str) -> None:
                   f"{row[f'{solve}_iterations_per_flow_step']:.1f} {solve} iterations a flow step; pool W×D×L "
                   f"{row['width_um']:.2f}×{row['depth_um']:.2f}×{row['length_um']:.2f} µm, metal volume drift "
                   f"{row['volume_drift']:.1e}, energy closure {row['energy_balance_error']:.1e}", flush=True)
-    df = pd.DataFrame(rows)
-    _changes_from_last(df)
-    OUT.mkdir(parents=True, exist_ok=True)
-    df.to_csv(OUT / f"speed_vs_error_{key}.csv", index=False, float_format="%.6g")
+    df = _table_against_last(rows, f"speed_vs_error_{key}.csv")
     ref = df.iloc[-1]
     for _, r in df.iloc[:-1].iterrows():
         print(f"  {key} {r[key]:g} vs {ref[key]:g}: width {r.width_rel_change:+.2%}, depth "
@@ -658,7 +656,6 @@ HARD_VISCOSITY_SETTLED_US = 60.0
 def hard_case_solid_viscosity() -> None:
     """(m): μs = 10^7.5 Pa s against the default 1.41 Pa s on the same 5 µm track → hard_case_solid_viscosity.csv."""
     import tempfile
-    import pandas as pd
     from slmflow.config import validate_scene
     from slmflow.io.checkpoint import read_checkpoint
     from slmflow.materials import load_material
@@ -674,8 +671,8 @@ def hard_case_solid_viscosity() -> None:
         for mu, material in ((default.viscosity_solidus_Pa_s, "Ti6Al4V"), (SOLID_LIKE_MU_PA_S, str(stiff))):
             sc = validate_scene({"material": material, **HARD_VISCOSITY_SCENE})
             ds = read_checkpoint(run_melt(sc, Path(tmp) / f"mu{mu:g}.nc", progress=False))
-            row = {"mu_solidus_Pa_s": mu, **_flow_ladder_row(ds, HARD_VISCOSITY_SETTLED_US), "peak_T_max_K": float(ds["peak_T"].values.max()),
-                   "alpha1_min": float(ds["alpha1"].values.min()), "alpha1_max": float(ds["alpha1"].values.max())}
+            row = {"mu_solidus_Pa_s": mu, **_flow_ladder_row(ds, HARD_VISCOSITY_SETTLED_US),
+                   "peak_T_max_K": float(ds["peak_T"].values.max()), "alpha1_min": float(ds["alpha1"].values.min()), "alpha1_max": float(ds["alpha1"].values.max())}
             rows.append(row)
             print(f"  μs {mu:.3g} Pa s: {row['wall_s']:.0f} s, {row['flow_steps']} flow steps, "
                   f"{row['viscous_iterations_per_flow_step']:.0f} viscous and {row['pressure_iterations_per_flow_step']:.1f} "
@@ -683,10 +680,7 @@ def hard_case_solid_viscosity() -> None:
                   f"{row['length_um']:.1f} µm, peak T {row['peak_T_max_K']:.0f} K, max |u| {row['max_speed_m_per_s']:.1f} m/s, "
                   f"α1 in [{row['alpha1_min']:.1e}, 1{row['alpha1_max'] - 1:+.1e}], volume drift {row['volume_drift']:.1e}, "
                   f"energy closure {row['energy_balance_error']:.1e}", flush=True)
-    df = pd.DataFrame(rows)
-    _changes_from_last(df)
-    OUT.mkdir(parents=True, exist_ok=True)
-    df.to_csv(OUT / "hard_case_solid_viscosity.csv", index=False, float_format="%.6g")
+    df = _table_against_last(rows, "hard_case_solid_viscosity.csv")
     r, ref = df.iloc[0], df.iloc[-1]
     print(f"  μs 1.41 against 10^7.5: width {r.width_rel_change:+.1%}, depth {r.depth_rel_change:+.1%}, length "
           f"{r.length_rel_change:+.1%} at {r.wall_s / ref.wall_s:.2f}× the cost")
