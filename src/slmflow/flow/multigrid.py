@@ -32,7 +32,9 @@ from ..jit import PARALLEL_MIN_SIZE, by_size, serial_copy
 
 #: Grids with at most this many cells are solved directly.
 COARSEST_CELLS = 64
-#: Red–black Gauss–Seidel sweeps before and after each coarse correction.
+#: Red–black Gauss–Seidel sweeps before and after each coarse correction. On 180×100×55 at 4420:1 a
+#: solve to 1e-10 took 28 CG iterations with 1, 14 with 2 and 12 with 3 (fewest fine-grid passes: 2);
+#: scaling the coarse correction by 1.5 (1.8) took 25 (36).
 SMOOTH_SWEEPS = 2
 
 
