@@ -148,9 +148,13 @@ def test_hard_case_solid_like_viscosity_track(tmp_path, flow_scene):
     The same at 5 µm and 150 W (15 min, so `make bench` (m) runs it) stopped with cells off the property
     table until the viscous heat was taken from u* and a cell joining the active box started at its
     neighbours' pressure (the two tests above)."""
+    from slmflow.materials import load_material
     text = (ROOT / "config" / "materials" / "Ti6Al4V.yaml").read_text()
+    key = f"viscosity_solidus_Pa_s: {load_material('Ti6Al4V').spec.viscosity_solidus_Pa_s:g}"
+    assert key in text, f"the material file no longer has {key!r}: the replace below would run the default μs"
     mat = tmp_path / "Ti6Al4V_mu7.5.yaml"
-    mat.write_text(text.replace("viscosity_solidus_Pa_s: 1.41", "viscosity_solidus_Pa_s: 3.1623e7"))
+    mat.write_text(text.replace(key, f"viscosity_solidus_Pa_s: {10 ** 7.5:g}"))
+    assert load_material(str(mat)).spec.viscosity_solidus_Pa_s == pytest.approx(10 ** 7.5, rel=1e-5)
     flow_scene["material"] = str(mat)
     flow_scene["laser"]["power_W"] = 200
     flow_scene["numerics"]["t_end_us"] = 60
