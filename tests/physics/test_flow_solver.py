@@ -267,3 +267,30 @@ def test_viscous_heat_never_exceeds_the_kinetic_energy_a_step_removes():
     lost, heat = K0 - kinetic(st.U), solver.stats["dissipated_J"]
     print(f"kinetic energy {K0:.3e} J, lost in the step {lost:.3e} J, viscous heat {heat:.3e} J")
     assert 0.0 < heat <= lost
+
+
+def test_viscous_preconditioner_inverts_each_components_own_lines():
+    """ViscousSolve.precondition is the exact inverse of the operator's tridiagonal part along each face
+    component's own axis (the diagonal and the τ_aa couplings −2μ_cell/Δx²), wall faces 0: on every line of
+    a box with μ spread over 10^-5 … 10^7.5 Pa s, T z = r to round-off (the backward error, as the lines'
+    condition reaches 1e12 here and a forward comparison would measure that instead)."""
+    from slmflow.flow.projection import FRAMES
+    shape, h = (7, 6, 5), 1e-6
+    rng = np.random.default_rng(3)
+    mu = 10.0 ** rng.uniform(-5, 7.5, shape)
+    V = ViscousSolve(mu, tuple(1e10 * (1 + rng.random(s)) for s in _faces(shape)), h)
+    R = tuple(rng.standard_normal(s) for s in _faces(shape))
+    Z = tuple(np.empty(s) for s in _faces(shape))
+    V.precondition(R, Z)
+    for a in range(3):
+        mf, dg = mu.transpose(FRAMES[a]), V.full_diag[a].transpose(FRAMES[a])
+        rf, zf = R[a].transpose(FRAMES[a]), Z[a].transpose(FRAMES[a])
+        n = shape[a]
+        for j in range(rf.shape[1]):
+            for k in range(rf.shape[2]):
+                T = np.diag(dg[1:n, j, k])
+                for i in range(1, n - 1):                  # faces i and i + 1 share cell i
+                    T[i - 1, i] = T[i, i - 1] = -2.0 * mf[i, j, k] / h ** 2
+                z = zf[1:n, j, k]
+                assert np.abs(T @ z - rf[1:n, j, k]).max() <= 1e-13 * (np.abs(T) @ np.abs(z)).max()
+                assert zf[0, j, k] == 0.0 and zf[n, j, k] == 0.0

@@ -10,7 +10,8 @@ Discretisation (MAC): τ_aa = 2μ ∂_a u_a at the cell centres, τ_ab = μ_e (�
 shared by an a-face and a b-face, with μ_e the harmonic mean of the four cells round the edge; the force
 on an a-face is the difference of those stresses. This operator is the gradient of the discrete viscous
 dissipation Σ μ|D(u)|² (Rayleigh function), so it is symmetric positive definite, and conjugate gradients
-(Jacobi-preconditioned) solve it. Walls: no slip (a tangential ghost is −u, the normal velocity on a wall
+solve it, preconditioned by exact solves of each component's lines along its own axis (see the line
+kernels below: on the solid-like hard case ~8× fewer iterations than Jacobi). Walls: no slip (a tangential ghost is −u, the normal velocity on a wall
 face is 0 and that face is not an unknown). An axis one cell thick is a symmetry direction (a 2-D case
 run as a slab): no shear across it.
 
@@ -29,8 +30,9 @@ from .projection import FRAMES
 
 #: Relative residual at which the viscous solve stops.
 VISCOUS_TOL = 1e-10
-#: CG iteration cap for the viscous solve: ~30 iterations at μs = 1.41 Pa s, 600–850 at 10^7.5 Pa s (Jacobi
-#: preconditioning; measured on a 24×20×28 pool box, test_flow_solver).
+#: CG iteration cap for the viscous solve. At μs = 10^7.5 Pa s the 24×20×28 pool box of test_flow_solver takes
+#: 94 iterations (987 with Jacobi preconditioning), the 5 µm track of `make bench` (m) 247 a flow step on
+#: average (1753); ~10 at μs = 1.41 Pa s.
 VISCOUS_MAX_ITER = 2000
 
 
@@ -170,7 +172,7 @@ def _stress_apply_z_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
 
 @njit(cache=True, parallel=True)
 def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_h2, out):
-    """The diagonal of stress_apply's operator (for the Jacobi preconditioner) in component a's frame (the
+    """The diagonal of stress_apply's operator (for the line preconditioner) in component a's frame (the
     arrays are transposed views, FRAMES[a]; built once a step, so not worth stress_apply's memory-order
     kernels: 0.9 % of a 5 µm flow run)."""
     n0 = out.shape[0] - 1
@@ -197,23 +199,91 @@ stress_diagonal = by_size(_stress_diagonal_kernel)
 
 
 @njit(cache=True, parallel=True)
-def _cg_advance(u, r, d, Ad, inv_diag, z, alpha):
-    """One component of a CG iteration in one pass: u += α d, r −= α A d, z = r / diag (Jacobi); returns
-    (r·r, r·z). Flat C-contiguous arrays."""
+def _cg_advance(u, r, d, Ad, alpha):
+    """One component of a CG iteration in one pass: u += α d, r −= α A d; returns r·r. Flat C-contiguous
+    arrays."""
     rr = 0.0
-    rz = 0.0
     for q in prange(u.size):
         u[q] += alpha * d[q]
         rq = r[q] - alpha * Ad[q]
         r[q] = rq
-        zq = rq * inv_diag[q]
-        z[q] = zq
         rr += rq * rq
-        rz += rq * zq
-    return rr, rz
+    return rr
 
 
 _cg_advance_serial = serial_copy(_cg_advance)
+
+
+# The preconditioner: for each face component a, the tridiagonal part of the operator along a's own axis
+# (the diagonal and the τ_aa couplings −2μ_cell/Δx² between consecutive a-faces) solved exactly on every
+# line (Thomas algorithm). It is a principal submatrix of the SPD operator, so SPD itself and stable without
+# pivoting. What it catches that Jacobi does not: a nearly empty cell (α1 ~ 1e-6–1e-2) of cold metal has a
+# mixture viscosity α1μ1 of 10–10⁵ Pa s at μs = 10^7.5 but the gas's mass, so its two a-faces moving together
+# (the cell translating, no τ_aa strain) is a mode of the Jacobi-scaled operator with an eigenvalue ~1e-6–1e-3;
+# on a saved system of the 10 µm 200 W track (12×16×21 cells) the eleven eigenvalues below 1e-2 were all such
+# pairs of faces, and CG took 690 iterations to 1e-10 with Jacobi, 73 with the lines (10 against 8 at
+# μs = 1.41). A line's wall faces are not unknowns (0); cp, dp are scratch of the component's shape.
+
+@njit(cache=True, parallel=True)
+def _line_factor_kernel(mu, dg, inv_h2, cp, inv_m, lo_inv_m):
+    """The Thomas factors of every line along axis 1 (faces 0 … n1 − 1, the ends walls; mu: the n1 − 1
+    cells between them; dg: the operator's diagonal): 1/m_i, c_i/m_i and −a_i/m_i with m_i the pivot.
+    Frame views: the x faces as (y, x, z), the y faces as they are, the z faces as (x, z, y)."""
+    n0, n1, n2 = dg.shape
+    last = n1 - 1
+    for p in prange(n0):
+        for k in range(n2):
+            cp[p, 0, k] = 0.0
+        for i in range(1, last):
+            for k in range(n2):
+                lo = 2.0 * mu[p, i - 1, k] * inv_h2 if i > 1 else 0.0
+                up = 2.0 * mu[p, i, k] * inv_h2 if i < last - 1 else 0.0
+                w = 1.0 / (dg[p, i, k] + lo * cp[p, i - 1, k])
+                inv_m[p, i, k] = w
+                cp[p, i, k] = -up * w
+                lo_inv_m[p, i, k] = lo * w
+
+
+@njit(cache=True, parallel=True)
+def _line_solve_middle_kernel(r, cp, inv_m, lo_inv_m, z):
+    """z = T⁻¹ r on the lines along axis 1 from _line_factor_kernel's factors (z = 0 on the walls). The
+    x and y faces (as (y, x, z) and (x, y, z)): the innermost loop runs across the lines, in memory order."""
+    n0, n1, n2 = r.shape
+    last = n1 - 1
+    for p in prange(n0):
+        for k in range(n2):
+            z[p, 0, k] = 0.0
+            z[p, last, k] = 0.0
+        for i in range(1, last):
+            for k in range(n2):
+                z[p, i, k] = r[p, i, k] * inv_m[p, i, k] + lo_inv_m[p, i, k] * z[p, i - 1, k]
+        for i in range(last - 2, 0, -1):
+            for k in range(n2):
+                z[p, i, k] -= cp[p, i, k] * z[p, i + 1, k]
+
+
+@njit(cache=True, parallel=True)
+def _line_solve_inner_kernel(r, cp, inv_m, lo_inv_m, z):
+    """The same on the lines along axis 2 (the z faces as they are): each line along contiguous memory."""
+    n0, n1, n2 = r.shape
+    last = n2 - 1
+    for p in prange(n0):
+        for j in range(n1):
+            z[p, j, 0] = 0.0
+            z[p, j, last] = 0.0
+            for i in range(1, last):
+                z[p, j, i] = r[p, j, i] * inv_m[p, j, i] + lo_inv_m[p, j, i] * z[p, j, i - 1]
+            for i in range(last - 2, 0, -1):
+                z[p, j, i] -= cp[p, j, i] * z[p, j, i + 1]
+
+
+_line_factor = by_size(_line_factor_kernel)
+_line_solve_middle = by_size(_line_solve_middle_kernel)
+_line_solve_inner = by_size(_line_solve_inner_kernel)
+#: Per component: the axis order that puts its own axis second (for _line_factor), and its line kernel with
+#: the order of the views that kernel takes.
+LINE_FACTOR_ORDER = ((1, 0, 2), (0, 1, 2), (0, 2, 1))
+LINE_SOLVES = ((_line_solve_middle, (1, 0, 2)), (_line_solve_middle, (0, 1, 2)), (_line_solve_inner, (0, 1, 2)))
 
 
 def _flat(x: np.ndarray) -> np.ndarray:
@@ -224,21 +294,28 @@ def _flat(x: np.ndarray) -> np.ndarray:
 
 
 class ViscousSolve:
-    """(ρ_f/Δt + D_f) u − ∇·(μ(∇u + ∇uᵀ)) = r for the three face components, by Jacobi-PCG.
+    """(ρ_f/Δt + D_f) u − ∇·(μ(∇u + ∇uᵀ)) = r for the three face components, by CG preconditioned with
+    exact solves along each component's own axis (the line kernels above).
 
     mu: cell viscosity [Pa s]; diag: the three face arrays ρ_f/Δt + D_f [kg m⁻³ s⁻¹]; h: cell size [m]."""
 
     def __init__(self, mu: np.ndarray, diag: tuple[np.ndarray, ...], h: float):
         self.mu, self.diag, self.h = mu, diag, h
         self.E = edge_viscosities(mu)
-        self.inv_diag = []
+        self.full_diag = []
         for a in range(3):
             _, b, c = FRAMES[a]
             out = np.empty_like(diag[a])
             stress_diagonal(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
                             _edge(self.E, a, c).transpose(FRAMES[a]), diag[a].transpose(FRAMES[a]),
                             1.0 / h ** 2, out.transpose(FRAMES[a]))
-            self.inv_diag.append(1.0 / out)
+            self.full_diag.append(out)
+        self.factors = []
+        for a, order in enumerate(LINE_FACTOR_ORDER):
+            cp, inv_m, lo_inv_m = (np.empty_like(diag[a]) for _ in range(3))
+            _line_factor(mu.transpose(order), self.full_diag[a].transpose(order), 1.0 / h ** 2,
+                         *(x.transpose(order) for x in (cp, inv_m, lo_inv_m)))
+            self.factors.append((cp, inv_m, lo_inv_m))
         self.iterations = 0
 
     def apply(self, U: tuple[np.ndarray, ...], out: tuple[np.ndarray, ...]) -> None:
@@ -247,6 +324,11 @@ class ViscousSolve:
             _, b, c = FRAMES[a]
             stress_apply[a](out[a], U[a], U[b], U[c], self.mu, _edge(self.E, a, b), _edge(self.E, a, c),
                             self.diag[a], 1.0 / self.h)
+
+    def precondition(self, r: tuple[np.ndarray, ...], z: tuple[np.ndarray, ...]) -> None:
+        """z = M⁻¹ r: each component's tridiagonal lines along its own axis, solved exactly."""
+        for a, (kernel, order) in enumerate(LINE_SOLVES):
+            kernel(*(x.transpose(order) for x in (r[a], *self.factors[a], z[a])))
 
     def solve(self, rhs: tuple[np.ndarray, ...], U: tuple[np.ndarray, ...], tol: float = VISCOUS_TOL,
               max_iter: int = VISCOUS_MAX_ITER) -> float:
@@ -258,33 +340,33 @@ class ViscousSolve:
             (_cg_advance_serial, _direction_serial, _dot_serial)
         AU = tuple(np.empty_like(x) for x in U)
         self.apply(U, AU)
-        u = [_flat(x) for x in U]
-        r = [_flat(b) - _flat(a) for b, a in zip(rhs, AU)]
+        R = tuple(b - a for b, a in zip(rhs, AU))
+        r = [_flat(x) for x in R]
         bnorm = np.sqrt(sum(dot(b, b) for b in map(_flat, rhs)))
         self.iterations = 0
         if bnorm == 0.0:
             for x in U:
                 x[:] = 0.0
             return 0.0
-        w = [_flat(x) for x in self.inv_diag]
-        z = [ri * wi for ri, wi in zip(r, w)]
-        d = [zi.copy() for zi in z]
+        u = [_flat(x) for x in U]
+        Z = tuple(np.empty_like(x) for x in U)
+        self.precondition(R, Z)
+        z = [_flat(x) for x in Z]
+        D = tuple(x.copy() for x in Z)
+        d = [_flat(x) for x in D]
         rz = sum(dot(ri, zi) for ri, zi in zip(r, z))
         rel = np.sqrt(sum(dot(ri, ri) for ri in r)) / bnorm
-        D = tuple(di.reshape(x.shape) for di, x in zip(d, U))
         A = [_flat(x) for x in AU]
         while rel > tol and self.iterations < max_iter:
             self.apply(D, AU)
             alpha = rz / sum(dot(di, ai) for di, ai in zip(d, A))
-            rr = rz_new = 0.0
-            for c in range(3):
-                a, b = advance(u[c], r[c], d[c], A[c], w[c], z[c], alpha)
-                rr += a
-                rz_new += b
+            rr = sum(advance(u[c], r[c], d[c], A[c], alpha) for c in range(3))
             self.iterations += 1
             rel = np.sqrt(rr) / bnorm
             if rel <= tol:
                 break
+            self.precondition(R, Z)
+            rz_new = sum(dot(ri, zi) for ri, zi in zip(r, z))
             for c in range(3):
                 direction(d[c], z[c], rz_new / rz)
             rz = rz_new
