@@ -121,7 +121,7 @@ class Flow(_Section):
     active_band_cells: int = Field(4, ge=1, description="cells added on every side of the bounding box of the melt to form the active region")
     active_margin_K: float = Field(50.0, ge=0, description="metal within this of the solidus counts as melt for the active region [K]")
     pressure_tol: float = Field(1e-8, gt=0, lt=1, description="relative residual of the pressure solve [-]")
-    viscous_tol: float = Field(1e-10, gt=0, lt=1, description="relative residual of the implicit viscous solve [-]")
+    viscous_tol: float = Field(1e-10, gt=0, lt=1, description="relative residual of the implicit viscous solve, in its preconditioner's norm √(rᵀM⁻¹r / bᵀM⁻¹b) (flow/viscosity.py) [-]")
     gravity_m_per_s2: float = Field(9.81, ge=0, description="gravity along −z [m/s²]")
     lid: Literal["wall", "absorbing"] = Field("wall", description="the domain's top: 'wall' = closed (metal thrown up collects "
                                               "under it and marks the pool domain_bound); 'absorbing' = metal reaching the top "

@@ -11,7 +11,7 @@ from slmflow.flow.energy_advection import energy_sweep, temperature_of
 from slmflow.flow.projection import face_mean
 from slmflow.flow.solver import FlowProperties, FlowSolver, FlowState, FlowTerms
 from slmflow.flow.vof import VOFAdvection
-from slmflow.flow.viscosity import VISCOUS_MAX_ITER, ViscousSolve
+from slmflow.flow.viscosity import VISCOUS_MAX_ITER, VISCOUS_TOL, ViscousSolve
 from slmflow.materials import build_tables, load_material
 
 TI = load_material("Ti6Al4V")
@@ -294,3 +294,29 @@ def test_viscous_preconditioner_inverts_each_components_own_lines():
                 z = zf[1:n, j, k]
                 assert np.abs(T @ z - rf[1:n, j, k]).max() <= 1e-13 * (np.abs(T) @ np.abs(z)).max()
                 assert zf[0, j, k] == 0.0 and zf[n, j, k] == 0.0
+
+
+def test_viscous_solve_reaches_the_velocity_on_a_stiff_system_with_wisps():
+    """The viscous solve's stopping test (relative residual in the preconditioner's norm, VISCOUS_TOL) still
+    returns the velocity to within 1e-8 of its scale where μ spans 10^-5 … 10^7.5 Pa s and the gas holds wisps of
+    solid-like metal (α1 = 1e-4: μ ≈ 3·10³ Pa s with the gas's mass), the system on which the plain 2-norm of
+    the residual sits in the stiff rows: a manufactured velocity, Δt = 1e-7 s, started from rest."""
+    from slmflow.flow.projection import face_mean, zero_walls
+    f, T, h, mu_s = _pool_box()
+    rng = np.random.default_rng(5)
+    wisps = (f == 0) & (rng.random(f.shape) < 0.05)
+    f[wisps], T[wisps] = 1e-4, 1500.0
+    mu = f * _props(mu_s).mu1_of_T(T) + (1 - f) * S.gas.viscosity_Pa_s
+    rho_f = face_mean(4420.0 * f + (1 - f))
+    V = ViscousSolve(mu, tuple(r / 1e-7 for r in rho_f), h)
+    exact = _random_faces(rng, f.shape)
+    for a, x in enumerate(exact):
+        zero_walls(x, a)
+    rhs = tuple(np.empty_like(x) for x in exact)
+    V.apply(exact, rhs)
+    U = tuple(np.zeros_like(x) for x in exact)
+    rel = V.solve(rhs, U)
+    err = max(float(np.abs(u - x).max()) for u, x in zip(U, exact)) / max(float(np.abs(x).max()) for x in exact)
+    print(f"{V.iterations} CG iterations to {rel:.1e}; velocity error {err:.1e} of max |u|")
+    assert rel <= VISCOUS_TOL and V.iterations < VISCOUS_MAX_ITER
+    assert err <= 1e-8

@@ -28,11 +28,17 @@ from ..jit import PARALLEL_MIN_SIZE, by_size, serial_copy
 from .multigrid import _direction, _direction_serial, _dot, _dot_serial
 from .projection import FRAMES
 
-#: Relative residual at which the viscous solve stops.
+#: Relative residual at which the viscous solve stops, measured in the preconditioner's norm,
+#: √(rᵀM⁻¹r) / √(bᵀM⁻¹b): each row's residual is divided by its own stiffness, so the rows of solid-like metal
+#: (~10¹⁸ on the diagonal at μs = 10^7.5 Pa s, against ~10¹⁰ for the melt and ~10⁷ for the gas) do not
+#: outweigh the rest. In the plain 2-norm of r a warm start's residual sat in those rows at 10²–10³ × ‖b‖,
+#: and reaching 1e-10 took 180 iterations on a saved system of `make bench` (m) where the velocity was within
+#: 1e-11 of max |u| after 120 (this norm: 116 iterations, 1.3e-11 of max |u|); on a μs = 1.41 system both
+#: norms read alike.
 VISCOUS_TOL = 1e-10
 #: CG iteration cap for the viscous solve. At μs = 10^7.5 Pa s the 24×20×28 pool box of test_flow_solver takes
-#: 94 iterations (987 with Jacobi preconditioning), the 5 µm track of `make bench` (m) 247 a flow step on
-#: average (1753); ~10 at μs = 1.41 Pa s.
+#: 66 iterations (94 with the 2-norm, 987 with Jacobi preconditioning and the 2-norm), the 5 µm track of
+#: `make bench` (m) 124 a flow step on average (1753); ~9 at μs = 1.41 Pa s.
 VISCOUS_MAX_ITER = 2000
 
 
@@ -200,15 +206,10 @@ stress_diagonal = by_size(_stress_diagonal_kernel)
 
 @njit(cache=True, parallel=True)
 def _cg_advance(u, r, d, Ad, alpha):
-    """One component of a CG iteration in one pass: u += α d, r −= α A d; returns r·r. Flat C-contiguous
-    arrays."""
-    rr = 0.0
+    """One component of a CG iteration in one pass: u += α d, r −= α A d. Flat C-contiguous arrays."""
     for q in prange(u.size):
         u[q] += alpha * d[q]
-        rq = r[q] - alpha * Ad[q]
-        r[q] = rq
-        rr += rq * rq
-    return rr
+        r[q] -= alpha * Ad[q]
 
 
 _cg_advance_serial = serial_copy(_cg_advance)
@@ -332,41 +333,41 @@ class ViscousSolve:
 
     def solve(self, rhs: tuple[np.ndarray, ...], U: tuple[np.ndarray, ...], tol: float = VISCOUS_TOL,
               max_iter: int = VISCOUS_MAX_ITER) -> float:
-        """Solve in place (U is the warm start); returns the relative residual reached. The vector updates
-        of each iteration run fused, one pass per component (numpy's separate temporaries cost as much as
-        the operator on a small box)."""
+        """Solve in place (U is the warm start); returns the relative residual reached, in the
+        preconditioner's norm: √(rᵀM⁻¹r) / √(bᵀM⁻¹b) (CG's natural norm; see VISCOUS_TOL). The vector
+        updates of each iteration run fused, one pass per component (numpy's separate temporaries cost as
+        much as the operator on a small box)."""
         big = sum(x.size for x in U) >= PARALLEL_MIN_FACES
         advance, direction, dot = (_cg_advance, _direction, _dot) if big else \
             (_cg_advance_serial, _direction_serial, _dot_serial)
-        AU = tuple(np.empty_like(x) for x in U)
-        self.apply(U, AU)
-        R = tuple(b - a for b, a in zip(rhs, AU))
-        r = [_flat(x) for x in R]
-        bnorm = np.sqrt(sum(dot(b, b) for b in map(_flat, rhs)))
         self.iterations = 0
+        Z = tuple(np.empty_like(x) for x in U)
+        self.precondition(rhs, Z)
+        bnorm = np.sqrt(sum(dot(_flat(b), _flat(zb)) for b, zb in zip(rhs, Z)))
         if bnorm == 0.0:
             for x in U:
                 x[:] = 0.0
             return 0.0
-        u = [_flat(x) for x in U]
-        Z = tuple(np.empty_like(x) for x in U)
+        AU = tuple(np.empty_like(x) for x in U)
+        self.apply(U, AU)
+        R = tuple(b - a for b, a in zip(rhs, AU))
         self.precondition(R, Z)
-        z = [_flat(x) for x in Z]
+        u, r, z, A = ([_flat(x) for x in X] for X in (U, R, Z, AU))
         D = tuple(x.copy() for x in Z)
         d = [_flat(x) for x in D]
         rz = sum(dot(ri, zi) for ri, zi in zip(r, z))
-        rel = np.sqrt(sum(dot(ri, ri) for ri in r)) / bnorm
-        A = [_flat(x) for x in AU]
+        rel = np.sqrt(max(rz, 0.0)) / bnorm
         while rel > tol and self.iterations < max_iter:
             self.apply(D, AU)
             alpha = rz / sum(dot(di, ai) for di, ai in zip(d, A))
-            rr = sum(advance(u[c], r[c], d[c], A[c], alpha) for c in range(3))
+            for c in range(3):
+                advance(u[c], r[c], d[c], A[c], alpha)
             self.iterations += 1
-            rel = np.sqrt(rr) / bnorm
-            if rel <= tol:
-                break
             self.precondition(R, Z)
             rz_new = sum(dot(ri, zi) for ri, zi in zip(r, z))
+            rel = np.sqrt(max(rz_new, 0.0)) / bnorm
+            if rel <= tol:
+                break
             for c in range(3):
                 direction(d[c], z[c], rz_new / rz)
             rz = rz_new
