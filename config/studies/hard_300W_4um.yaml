@@ -2,8 +2,8 @@
 # surface far above boiling and a recoil-driven depression (density ratio 4420:1, recoil as Eq. 8 at every
 # temperature). 480 x 400 x 240 um = 720 k cells, 60 um of gas over the plate; metal thrown up to the top
 # layer leaves the domain and is booked (flow.lid: absorbing), so the metal volume closes as
-# final + ejected = initial (ejected counts the vapour too). One case of 125 us, 2258 steps: 18 min on one
-# thread (the studies' setting) at 6bf2ca8 (2271 steps, 25 min at 5bba486):
+# final + ejected = initial (ejected counts the vapour too). One case of 125 us, 2129 steps: 14 min on one
+# thread (the studies' setting) at fd83e16 (2258 steps, 18 min at 6bf2ca8; 2271 steps, 25 min at 5bba486):
 #   make demo STUDY=config/studies/hard_300W_4um.yaml
 name: hard_300W_4um
 description: >
