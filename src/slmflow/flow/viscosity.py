@@ -10,10 +10,11 @@ Discretisation (MAC): τ_aa = 2μ ∂_a u_a at the cell centres, τ_ab = μ_e (�
 shared by an a-face and a b-face, with μ_e the harmonic mean of the four cells round the edge; the force
 on an a-face is the difference of those stresses. This operator is the gradient of the discrete viscous
 dissipation Σ μ|D(u)|² (Rayleigh function), so it is symmetric positive definite, and conjugate gradients
-solve it, preconditioned by exact solves of each component's lines along its own axis (see the line
-kernels below: on the solid-like hard case ~8× fewer iterations than Jacobi). Walls: no slip (a tangential ghost is −u, the normal velocity on a wall
-face is 0 and that face is not an unknown). An axis one cell thick is a symmetry direction (a 2-D case
-run as a slab): no shear across it.
+solve it, preconditioned by exact solves of each component's lines along its own axis (the line kernels
+below) and stopped on the residual in that preconditioner's norm (VISCOUS_TOL): on the solid-like hard
+case of `make bench` (m) 124 iterations a flow step against 1753 with Jacobi and the 2-norm. Walls: no slip
+(a tangential ghost is −u, the normal velocity on a wall face is 0 and that face is not an unknown). An
+axis one cell thick is a symmetry direction (a 2-D case run as a slab): no shear across it.
 
 Implicit means no viscous time-step limit at all: a solid-like μ = 10^7.5 Pa s costs CG iterations, not
 time steps.
@@ -223,7 +224,8 @@ _cg_advance_serial = serial_copy(_cg_advance)
 # (the cell translating, no τ_aa strain) is a mode of the Jacobi-scaled operator with an eigenvalue ~1e-6–1e-3;
 # on a saved system of the 10 µm 200 W track (12×16×21 cells) the eleven eigenvalues below 1e-2 were all such
 # pairs of faces, and CG took 690 iterations to 1e-10 with Jacobi, 73 with the lines (10 against 8 at
-# μs = 1.41). A line's wall faces are not unknowns (0); cp, dp are scratch of the component's shape.
+# μs = 1.41). A line's wall faces are not unknowns (0). The factors are built once a solve (ViscousSolve) and
+# kept in arrays of the component's shape.
 
 @njit(cache=True, parallel=True)
 def _line_factor_kernel(mu, dg, inv_h2, cp, inv_m, lo_inv_m):
