@@ -267,16 +267,20 @@ def _line_solve_middle_kernel(r, cp, inv_m, lo_inv_m, z):
 
 @njit(cache=True, parallel=True)
 def _line_solve_inner_kernel(r, cp, inv_m, lo_inv_m, z):
-    """The same on the lines along axis 2 (the z faces as they are): each line along contiguous memory."""
+    """The same on the lines along axis 2 (the z faces as they are). The lines of one x plane run side by
+    side (the innermost loop across them, strided): one line at a time along contiguous memory waits on its
+    own recurrence and took 3.7× the time of the y faces' kernel (measured)."""
     n0, n1, n2 = r.shape
     last = n2 - 1
     for p in prange(n0):
         for j in range(n1):
             z[p, j, 0] = 0.0
             z[p, j, last] = 0.0
-            for i in range(1, last):
+        for i in range(1, last):
+            for j in range(n1):
                 z[p, j, i] = r[p, j, i] * inv_m[p, j, i] + lo_inv_m[p, j, i] * z[p, j, i - 1]
-            for i in range(last - 2, 0, -1):
+        for i in range(last - 2, 0, -1):
+            for j in range(n1):
                 z[p, j, i] -= cp[p, j, i] * z[p, j, i + 1]
 
 
