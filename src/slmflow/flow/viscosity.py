@@ -88,11 +88,12 @@ def _edge(E: dict, a: int, b: int) -> np.ndarray:
 # the arithmetic (measured).
 
 @njit(cache=True, inline="always")
-def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z):
+def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z, interior=False):
     """out = diag·U_a − [∇·τ]_a on the a-face (x, y, z), diag·U_a on a wall face. Arrays in their native
     (x, y, z) order; U_a, U_b, U_c and E_ab, E_ac in component a's frame (a, b, c) = FRAMES[a]. In frame
     indices (i, j, k) along (a, b, c) the face force is the difference of τ_aa across the face and of τ_ab,
-    τ_ac across its edges. a is a constant where this is inlined: the unit offsets fold away."""
+    τ_ac across its edges. a is a constant where this is inlined: the unit offsets fold away. interior
+    (a constant too): the caller knows the face is not a wall face along a, and the test is left out."""
     b = 1 if a == 0 else 0
     c = 1 if a == 2 else 2
     ax, ay, az = int(a == 0), int(a == 1), int(a == 2)
@@ -105,7 +106,7 @@ def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z):
     n1 = Ua.shape[0] * bx + Ua.shape[1] * by + Ua.shape[2] * bz
     n2 = Ua.shape[0] * cx + Ua.shape[1] * cy + Ua.shape[2] * cz
     u0 = Ua[x, y, z]
-    if i == 0 or i == n0:
+    if not interior and (i == 0 or i == n0):
         out[x, y, z] = diag[x, y, z] * u0
         return
     tn = 2.0 * (mu[x, y, z] * (Ua[x + ax, y + ay, z + az] - u0)
@@ -169,12 +170,17 @@ def _stress_apply_y_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
 
 @njit(cache=True, parallel=True)
 def _stress_apply_z_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
-    """The same on the z faces (Ua, Ub, Uc = w, u, v; Eab, Eac = μ on the xz, yz edges)."""
+    """The same on the z faces (Ua, Ub, Uc = w, u, v; Eab, Eac = μ on the xz, yz edges). The innermost loop
+    runs along z, the faces' own axis: its two wall faces are done apart, so that the loop over the others
+    has no test on z (with it in the loop this kernel took 2× the time of the x faces' kernel; the same
+    operations either way)."""
     nx, ny, nz = out.shape
     for x in prange(nx):
         for y in range(ny):
-            for z in range(nz):
-                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 2, x, y, z)
+            out[x, y, 0] = diag[x, y, 0] * Ua[x, y, 0]
+            out[x, y, nz - 1] = diag[x, y, nz - 1] * Ua[x, y, nz - 1]
+            for z in range(1, nz - 1):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 2, x, y, z, True)
 
 
 @njit(cache=True, parallel=True)
