@@ -27,8 +27,8 @@
 (l) The same for the implicit viscous solve (flow.viscous_tol 1e-6 … 1e-12, default 1e-10)
     → benchmarks/out/speed_vs_error_viscous_tol.csv.
 (m) Hard case, the solid-like viscosity μs = 10^7.5 Pa s (issue 3 §4) against the paper's 1.41 Pa s on a
-    5 µm 150 W track (the 10 µm test's scene, ~16 min): closure, bounds, cost and the pool's change
-    → benchmarks/out/hard_case_solid_viscosity.csv.
+    5 µm 150 W track (the 10 µm test's scene; ~2 min: 80 s for μs = 10^7.5, 39 s for 1.41): closure, bounds,
+    cost and the pool's change → benchmarks/out/hard_case_solid_viscosity.csv.
 """
 
 from __future__ import annotations

@@ -145,9 +145,9 @@ def test_hard_case_solid_like_viscosity_track(tmp_path, flow_scene):
     the issue's 200 W track at the default cfl: no NaN, α1 bounded, metal volume and energy closed (issue 3 §4).
     Before flow steps were redone in sub-steps when their own result broke the advection CFL, this blew up
     after ~35 µs at cfl 0.5 and 0.9 (the gas beside the moving melt went from 3 to 100+ m/s in one step).
-    The same at 5 µm and 150 W (15 min, so `make bench` (m) runs it) stopped with cells off the property
-    table until the viscous heat was taken from u* and a cell joining the active box started at its
-    neighbours' pressure (the two tests above)."""
+    The same at 5 µm and 150 W (`make bench` (m): 15 min with the Jacobi-preconditioned viscous CG, 80 s now)
+    stopped with cells off the property table until the viscous heat was taken from u* and a cell joining the
+    active box started at its neighbours' pressure (the two tests above)."""
     from slmflow.materials import load_material
     text = (ROOT / "config" / "materials" / "Ti6Al4V.yaml").read_text()
     key = f"viscosity_solidus_Pa_s: {load_material('Ti6Al4V').spec.viscosity_solidus_Pa_s:g}"
