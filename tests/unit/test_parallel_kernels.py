@@ -112,17 +112,17 @@ def test_viscous_operator_kernels_agree_with_their_serial_twins():
 
 
 def test_viscous_line_preconditioner_kernels_agree_with_their_serial_twins():
-    from slmflow.flow.viscosity import LINE_FACTOR_ORDER, LINE_SOLVES, _line_factor
+    from slmflow.flow.viscosity import LINE_ORDER, _line_factor, _line_solve
     f, U, rng = _scene()
     mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
-    for a, (order, (solve, solve_order)) in enumerate(zip(LINE_FACTOR_ORDER, LINE_SOLVES)):
+    for a, order in enumerate(LINE_ORDER):
         dg = 1e20 * (1 + rng.random(U[a].shape))             # diagonally dominant, like the operator's
         factors = [np.empty(U[a].shape) for _ in range(3)]
         args = (mu.transpose(order), dg.transpose(order), 2.5e11, *(x.transpose(order) for x in factors))
         _assert_same(_both(_line_factor, args, (3, 4, 5)))
         _line_factor(*args)
-        args = tuple(x.transpose(solve_order) for x in (rng.random(U[a].shape), *factors, np.empty(U[a].shape)))
-        _assert_same(_both(solve, args, (4,)))
+        args = tuple(x.transpose(order) for x in (rng.random(U[a].shape), *factors, np.empty(U[a].shape)))
+        _assert_same(_both(_line_solve, args, (4,)))
 
 
 def test_surface_force_and_face_mean_kernels_agree_with_their_serial_twins():

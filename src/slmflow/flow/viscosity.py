@@ -237,7 +237,7 @@ _cg_advance_serial = serial_copy(_cg_advance)
 def _line_factor_kernel(mu, dg, inv_h2, cp, inv_m, lo_inv_m):
     """The Thomas factors of every line along axis 1 (faces 0 … n1 − 1, the ends walls; mu: the n1 − 1
     cells between them; dg: the operator's diagonal): 1/m_i, c_i/m_i and −a_i/m_i with m_i the pivot.
-    Frame views: the x faces as (y, x, z), the y faces as they are, the z faces as (x, z, y)."""
+    Frame views (LINE_ORDER): the x faces as (y, x, z), the y faces as they are, the z faces as (x, z, y)."""
     n0, n1, n2 = dg.shape
     last = n1 - 1
     for p in prange(n0):
@@ -254,9 +254,11 @@ def _line_factor_kernel(mu, dg, inv_h2, cp, inv_m, lo_inv_m):
 
 
 @njit(cache=True, parallel=True)
-def _line_solve_middle_kernel(r, cp, inv_m, lo_inv_m, z):
-    """z = T⁻¹ r on the lines along axis 1 from _line_factor_kernel's factors (z = 0 on the walls). The
-    x and y faces (as (y, x, z) and (x, y, z)): the innermost loop runs across the lines, in memory order."""
+def _line_solve_kernel(r, cp, inv_m, lo_inv_m, z):
+    """z = T⁻¹ r on the lines along axis 1 from _line_factor_kernel's factors (z = 0 on the walls), in the
+    same frame views. The innermost loop runs across the lines, so their recurrences run side by side: for
+    the z faces, viewed as (x, z, y), one line at a time along contiguous memory waited on its own
+    recurrence and took 3.7× the time of the y faces (measured)."""
     n0, n1, n2 = r.shape
     last = n1 - 1
     for p in prange(n0):
@@ -271,32 +273,10 @@ def _line_solve_middle_kernel(r, cp, inv_m, lo_inv_m, z):
                 z[p, i, k] -= cp[p, i, k] * z[p, i + 1, k]
 
 
-@njit(cache=True, parallel=True)
-def _line_solve_inner_kernel(r, cp, inv_m, lo_inv_m, z):
-    """The same on the lines along axis 2 (the z faces as they are). The lines of one x plane run side by
-    side (the innermost loop across them, strided): one line at a time along contiguous memory waits on its
-    own recurrence and took 3.7× the time of the y faces' kernel (measured)."""
-    n0, n1, n2 = r.shape
-    last = n2 - 1
-    for p in prange(n0):
-        for j in range(n1):
-            z[p, j, 0] = 0.0
-            z[p, j, last] = 0.0
-        for i in range(1, last):
-            for j in range(n1):
-                z[p, j, i] = r[p, j, i] * inv_m[p, j, i] + lo_inv_m[p, j, i] * z[p, j, i - 1]
-        for i in range(last - 2, 0, -1):
-            for j in range(n1):
-                z[p, j, i] -= cp[p, j, i] * z[p, j, i + 1]
-
-
 _line_factor = by_size(_line_factor_kernel)
-_line_solve_middle = by_size(_line_solve_middle_kernel)
-_line_solve_inner = by_size(_line_solve_inner_kernel)
-#: Per component: the axis order that puts its own axis second (for _line_factor), and its line kernel with
-#: the order of the views that kernel takes.
-LINE_FACTOR_ORDER = ((1, 0, 2), (0, 1, 2), (0, 2, 1))
-LINE_SOLVES = ((_line_solve_middle, (1, 0, 2)), (_line_solve_middle, (0, 1, 2)), (_line_solve_inner, (0, 1, 2)))
+_line_solve = by_size(_line_solve_kernel)
+#: Per component: the axis order of the views the line kernels take (its own axis second).
+LINE_ORDER = ((1, 0, 2), (0, 1, 2), (0, 2, 1))
 
 
 def _flat(x: np.ndarray) -> np.ndarray:
@@ -323,12 +303,11 @@ class ViscousSolve:
                             _edge(self.E, a, c).transpose(FRAMES[a]), diag[a].transpose(FRAMES[a]),
                             1.0 / h ** 2, out.transpose(FRAMES[a]))
             self.full_diag.append(out)
-        self.factors = []
-        for a, order in enumerate(LINE_FACTOR_ORDER):
-            cp, inv_m, lo_inv_m = (np.empty_like(diag[a]) for _ in range(3))
-            _line_factor(mu.transpose(order), self.full_diag[a].transpose(order), 1.0 / h ** 2,
-                         *(x.transpose(order) for x in (cp, inv_m, lo_inv_m)))
-            self.factors.append((cp, inv_m, lo_inv_m))
+        self.factors = []                  # per component: cp, 1/m, lo/m as the line kernels' views
+        for a, order in enumerate(LINE_ORDER):
+            views = tuple(np.empty_like(diag[a]).transpose(order) for _ in range(3))
+            _line_factor(mu.transpose(order), self.full_diag[a].transpose(order), 1.0 / h ** 2, *views)
+            self.factors.append(views)
         self.iterations = 0
 
     def apply(self, U: tuple[np.ndarray, ...], out: tuple[np.ndarray, ...]) -> None:
@@ -340,8 +319,8 @@ class ViscousSolve:
 
     def precondition(self, r: tuple[np.ndarray, ...], z: tuple[np.ndarray, ...]) -> None:
         """z = M⁻¹ r: each component's tridiagonal lines along its own axis, solved exactly."""
-        for a, (kernel, order) in enumerate(LINE_SOLVES):
-            kernel(*(x.transpose(order) for x in (r[a], *self.factors[a], z[a])))
+        for a, order in enumerate(LINE_ORDER):
+            _line_solve(r[a].transpose(order), *self.factors[a], z[a].transpose(order))
 
     def solve(self, rhs: tuple[np.ndarray, ...], U: tuple[np.ndarray, ...], tol: float = VISCOUS_TOL,
               max_iter: int = VISCOUS_MAX_ITER) -> float:
