@@ -292,6 +292,10 @@ FLOW_LADDER_CELLS_UM = (8.0, 5.0, 4.0)
 #: Domain height [µm]: 80 µm of gas over the 80 µm plate (with 40 µm, recoil threw metal onto the lid at
 #: 5 and 4 µm: 25 and 176 cells of the top layer).
 FLOW_LADDER_HEIGHT_UM = 160.0
+#: The grid ladder's lid: metal its splash throws to the top layer leaves the domain (flow.lid: absorbing,
+#: booked as ejected), as in the studies. Under the closed lid (wall) the 4 µm reference's splash collected
+#: there (87 cells of the top layer at fd83e16) and its pool was marked domain_bound.
+FLOW_LADDER_LID = "absorbing"
 FLOW_LADDER_T_END_US = 120.0
 FLOW_LADDER_SETTLED_US = 80.0
 
@@ -322,7 +326,7 @@ def _flow_ladder_row(ds, settled_us: float = FLOW_LADDER_SETTLED_US) -> dict:
            "max_speed_m_per_s": float(ds["max_speed"].values[late].max()),
            "volume_drift": float(abs(ds["alpha1"].values.sum() + ejected - a0.sum()) / a0.sum()),
            "energy_balance_error": float(np.abs(ds["balance_error"].values).max()),
-           "metal_cells_at_lid": metal_at_lid(ds["alpha1"].values)}
+           "metal_cells_at_lid": metal_at_lid(ds["alpha1"].values), "ejected_cells": float(ejected)}
     for name in ("width", "depth", "length"):
         row[f"{name}_um"] = float(ds[f"pool_{name}"].values[late].mean() * 1e6)
     return row
@@ -352,14 +356,15 @@ def flow_grid_ladder() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for dx in FLOW_LADDER_CELLS_UM:
-            ds = read_checkpoint(run_melt(validate_scene(_flow_ladder_scene(dx)), Path(tmp) / f"m{dx:g}.nc",
+            ds = read_checkpoint(run_melt(validate_scene(_flow_ladder_scene(dx, lid=FLOW_LADDER_LID)), Path(tmp) / f"m{dx:g}.nc",
                                           progress=False))
             row = {"cell_um": dx, **_flow_ladder_row(ds)}
             rows.append(row)
             print(f"  {dx:g} µm: {row['cells']} cells, {row['steps']} steps ({row['flow_steps']} with flow), "
                   f"{row['wall_s']:.0f} s; pool W×D×L {row['width_um']:.1f}×{row['depth_um']:.1f}×{row['length_um']:.1f} µm, "
                   f"peak T {row['peak_T_K']:.0f} K, max |u| {row['max_speed_m_per_s']:.1f} m/s, "
-                  f"energy closure {row['energy_balance_error']:.1e}, metal cells at the lid {row['metal_cells_at_lid']}",
+                  f"energy closure {row['energy_balance_error']:.1e}, metal cells at the lid {row['metal_cells_at_lid']}, "
+                  f"ejected {row['ejected_cells']:.1f} cells",
                   flush=True)
     df = _table_against_last(rows, "speed_vs_error_flow.csv")
     ref = df.iloc[-1]
