@@ -29,6 +29,10 @@
 (m) Hard case, the solid-like viscosity μs = 10^7.5 Pa s (issue 3 §4) against the paper's 1.41 Pa s on a
     5 µm 150 W track (the 10 µm test's scene; ~2 min: 80 s for μs = 10^7.5, 39 s for 1.41): closure, bounds,
     cost and the pool's change → benchmarks/out/hard_case_solid_viscosity.csv.
+(n) The pressure solve where it is hardest: every solve of a keyhole track's first 400 µs (the
+    recoil-at-boiling study's 300 W uniform row, 10 µm; ~70 s), iterations per solve (mean, median, 99th
+    percentile, largest) and the cost of a solve (build + solve) in plain-stencil sweeps of its own box, against the calm
+    box of (h) → benchmarks/out/pressure_keyhole.csv.
 """
 
 from __future__ import annotations
@@ -692,6 +696,70 @@ def hard_case_solid_viscosity() -> None:
     print(f"  wrote {OUT / 'hard_case_solid_viscosity.csv'}")
 
 
+#: (n): the recoil-at-boiling study's 300 W uniform track (config/studies/bare_plate_recoil_boiling.yaml),
+#: run for its first KEYHOLE_T_END_US, where the keyhole and its splash have formed.
+KEYHOLE_T_END_US = 400.0
+
+
+def _keyhole_scene() -> dict:
+    return {"material": "Ti6Al4V", "domain": {"size_um": [560, 400, 250], "cell_um": 10, "substrate_um": 200},
+            "laser": {"power_W": 300, "radius_um": 70, "distribution": "uniform", "speed_m_per_s": 0.6,
+                      "absorptivity": 0.4},
+            "scan": {"tracks": 1, "start_um": [100, 200], "length_um": 360},
+            "physics": {"flow": True, "evaporation": True, "radiation": True, "convection": True},
+            "flow": {"recoil_onset": "boiling", "lid": "absorbing"},
+            "numerics": {"t_end_us": KEYHOLE_T_END_US, "checkpoint_every_us": 100}}
+
+
+def keyhole_pressure() -> None:
+    """Issue 3 §1/§6: the pressure solves of a keyhole track, recorded by a subclass of the solver put in
+    the flow step's place for this run (benchmarks only): iterations and seconds per solve, and a plain
+    sweep timed afterwards on each box shape seen, for the cost in sweeps."""
+    import tempfile
+    import pandas as pd
+    import slmflow.flow.solver as flow_solver
+    from slmflow.config import validate_scene
+    from slmflow.stages.melt import run_melt
+    solves = []
+
+    class Recording(flow_solver.PressureSolver):
+        def __init__(self, *args, **kwargs):
+            t = time.perf_counter()
+            super().__init__(*args, **kwargs)
+            self.build_s = time.perf_counter() - t
+
+        def solve(self, s, p, tol=1e-10, max_iter=200):
+            t = time.perf_counter()
+            rel = super().solve(s, p, tol, max_iter)
+            solves.append((self.iterations, self.build_s + time.perf_counter() - t, s.shape))
+            return rel
+    plain = flow_solver.PressureSolver
+    flow_solver.PressureSolver = Recording
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            run_melt(validate_scene(_keyhole_scene()), Path(tmp) / "keyhole.nc", progress=False)
+            wall = time.perf_counter() - t0
+    finally:
+        flow_solver.PressureSolver = plain
+    sweep = {}
+    for shape in {sh for _, _, sh in solves}:
+        a, out = np.random.rand(*shape), np.zeros(shape)
+        laplacian_sweep(a, out)
+        sweep[shape] = min(_timed(lambda: laplacian_sweep(a, out)) for _ in range(10))
+    df = pd.DataFrame({"iterations": [i for i, _, _ in solves], "seconds": [t for _, t, _ in solves],
+                       "cells": [int(np.prod(sh)) for _, _, sh in solves],
+                       "sweeps": [t / sweep[sh] for _, t, sh in solves]})
+    OUT.mkdir(parents=True, exist_ok=True)
+    df.to_csv(OUT / "pressure_keyhole.csv", index=False, float_format="%.6g")
+    it = df["iterations"]
+    print(f"  300 W uniform, 10 µm, {KEYHOLE_T_END_US:g} µs in {wall:.0f} s: {len(df)} pressure solves on boxes of "
+          f"{df.cells.min()}–{df.cells.max()} cells, iterations mean {it.mean():.1f}, median {it.median():.0f}, "
+          f"99th percentile {it.quantile(0.99):.0f}, largest {it.max()}; a solve (build + solve) costs {df.sweeps.mean():.0f} "
+          f"plain-stencil sweeps of its box on average (median {df.sweeps.median():.0f}; target ≤ 50), "
+          f"{df.seconds.sum() / wall:.0%} of the run")
+
+
 def main() -> None:
     import numba
     print(f"numba threads: {numba.get_num_threads()}")
@@ -723,6 +791,8 @@ def main() -> None:
     tolerance_ladder("viscous")
     print("(m) hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm")
     hard_case_solid_viscosity()
+    print("(n) the pressure solve on a keyhole track")
+    keyhole_pressure()
 
 
 if __name__ == "__main__":
