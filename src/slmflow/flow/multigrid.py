@@ -127,7 +127,9 @@ def _gs_cell(p, b, gx, gy, gz, i, j, k):
 
 @njit(cache=True, parallel=True, fastmath=_RBGS_FAST)
 def _rbgs_kernel(p, b, gx, gy, gz, color):
-    """One colour of a red–black Gauss–Seidel sweep on A p = b (a cell with no face conductance is left).
+    """One colour of a red–black Gauss–Seidel sweep on A p = b (a cell of the outer rows with no face
+    conductance is left; an inner cell must have one: its vectorised update divides by their sum, and β > 0
+    on every inner face of the flow's systems).
 
     A cell of one colour reads only cells of the other, which this pass does not change, so an interior
     row computes the update of all its inner cells in one contiguous loop, which vectorises, and then
