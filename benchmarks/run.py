@@ -30,9 +30,9 @@
     5 µm 150 W track (the 10 µm test's scene; ~2 min: 80 s for μs = 10^7.5, 39 s for 1.41): closure, bounds,
     cost and the pool's change → benchmarks/out/hard_case_solid_viscosity.csv.
 (n) The pressure solve where it is hardest: every solve of a keyhole track's first 400 µs (the
-    recoil-at-boiling study's 300 W uniform row, 10 µm; ~70 s), iterations per solve (mean, median, 99th
-    percentile, largest) and the cost of a solve (build + solve) in plain-stencil sweeps of its own box, against the calm
-    box of (h) → benchmarks/out/pressure_keyhole.csv.
+    recoil-at-boiling study's 300 W uniform case, 10 µm; ~60 s), iterations per solve (mean, median, 99th
+    percentile, largest) and the cost of a solve (build + solve) in plain-stencil sweeps of its own box,
+    beside the calm box of (h) → benchmarks/out/pressure_keyhole.csv.
 """
 
 from __future__ import annotations
@@ -696,19 +696,18 @@ def hard_case_solid_viscosity() -> None:
     print(f"  wrote {OUT / 'hard_case_solid_viscosity.csv'}")
 
 
-#: (n): the recoil-at-boiling study's 300 W uniform track (config/studies/bare_plate_recoil_boiling.yaml),
-#: run for its first KEYHOLE_T_END_US, where the keyhole and its splash have formed.
+#: (n): the case of this study (its sweep values) run for its first KEYHOLE_T_END_US, where the keyhole and
+#: its splash have formed.
+KEYHOLE_STUDY = ROOT / "config" / "studies" / "bare_plate_recoil_boiling.yaml"
+KEYHOLE_CASE = {"laser.power_W": 300, "laser.distribution": "uniform", "physics.flow": True}
 KEYHOLE_T_END_US = 400.0
 
 
-def _keyhole_scene() -> dict:
-    return {"material": "Ti6Al4V", "domain": {"size_um": [560, 400, 250], "cell_um": 10, "substrate_um": 200},
-            "laser": {"power_W": 300, "radius_um": 70, "distribution": "uniform", "speed_m_per_s": 0.6,
-                      "absorptivity": 0.4},
-            "scan": {"tracks": 1, "start_um": [100, 200], "length_um": 360},
-            "physics": {"flow": True, "evaporation": True, "radiation": True, "convection": True},
-            "flow": {"recoil_onset": "boiling", "lid": "absorbing"},
-            "numerics": {"t_end_us": KEYHOLE_T_END_US, "checkpoint_every_us": 100}}
+def _keyhole_scene():
+    """The study's keyhole case, as the pipeline runs it, cut to KEYHOLE_T_END_US."""
+    from slmflow.study import case_id, load_study
+    scene = load_study(KEYHOLE_STUDY).case(case_id(KEYHOLE_CASE)).scene
+    return scene.model_copy(update={"numerics": scene.numerics.model_copy(update={"t_end_us": KEYHOLE_T_END_US})})
 
 
 def keyhole_pressure() -> None:
@@ -718,7 +717,6 @@ def keyhole_pressure() -> None:
     import tempfile
     import pandas as pd
     import slmflow.flow.solver as flow_solver
-    from slmflow.config import validate_scene
     from slmflow.stages.melt import run_melt
     solves = []
 
@@ -728,9 +726,9 @@ def keyhole_pressure() -> None:
             super().__init__(*args, **kwargs)
             self.build_s = time.perf_counter() - t
 
-        def solve(self, s, p, tol=1e-10, max_iter=200):
+        def solve(self, s, *args, **kwargs):
             t = time.perf_counter()
-            rel = super().solve(s, p, tol, max_iter)
+            rel = super().solve(s, *args, **kwargs)
             solves.append((self.iterations, self.build_s + time.perf_counter() - t, s.shape))
             return rel
     plain = flow_solver.PressureSolver
@@ -738,7 +736,7 @@ def keyhole_pressure() -> None:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            run_melt(validate_scene(_keyhole_scene()), Path(tmp) / "keyhole.nc", progress=False)
+            run_melt(_keyhole_scene(), Path(tmp) / "keyhole.nc", progress=False)
             wall = time.perf_counter() - t0
     finally:
         flow_solver.PressureSolver = plain

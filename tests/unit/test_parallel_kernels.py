@@ -118,7 +118,8 @@ def test_viscous_line_preconditioner_kernels_agree_with_their_serial_twins():
     for a, order in enumerate(LINE_ORDER):
         dg = 1e20 * (1 + rng.random(U[a].shape))             # diagonally dominant, like the operator's
         factors = [np.empty(U[a].shape) for _ in range(3)]
-        args = (mu.transpose(order), dg.transpose(order), 2.5e11, *(x.transpose(order) for x in factors))
+        args = (mu.transpose(order), dg.transpose(order), 2.5e11,       # 1/h² at h = 2 µm
+                *(x.transpose(order) for x in factors))
         _assert_same(_both(_line_factor, args, (3, 4, 5)))
         _line_factor(*args)
         args = tuple(x.transpose(order) for x in (rng.random(U[a].shape), *factors, np.empty(U[a].shape)))
