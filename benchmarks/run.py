@@ -700,6 +700,9 @@ def hard_case_solid_viscosity() -> None:
 #: its splash have formed.
 KEYHOLE_STUDY = ROOT / "config" / "studies" / "bare_plate_recoil_boiling.yaml"
 KEYHOLE_CASE = {"laser.power_W": 300, "laser.distribution": "uniform", "physics.flow": True}
+#: (n) times the plain sweep of a box shape SWEEP_REPEATS times after its first solve and after every
+#: SWEEP_EVERY-th solve, and keeps the fastest.
+SWEEP_REPEATS, SWEEP_EVERY = 5, 25
 KEYHOLE_T_END_US = 400.0
 
 
@@ -712,13 +715,15 @@ def _keyhole_scene():
 
 def keyhole_pressure() -> None:
     """Issue 3 §1/§6: the pressure solves of a keyhole track, recorded by a subclass of the solver put in
-    the flow step's place for this run (benchmarks only): iterations and seconds per solve, and a plain
-    sweep timed afterwards on each box shape seen, for the cost in sweeps."""
+    the flow step's place for this run (benchmarks only): iterations and seconds per solve, and for the cost
+    in sweeps a plain sweep of each box shape, timed during the run (its fastest of SWEEP_REPEATS right after
+    the shape's first solve and after every SWEEP_EVERY-th; timed once after the run, it moved ±20 % from
+    one process to the next while the solves' seconds moved ±7 %)."""
     import tempfile
     import pandas as pd
     import slmflow.flow.solver as flow_solver
     from slmflow.stages.melt import run_melt
-    solves = []
+    solves, sweep = [], {}
 
     class Recording(flow_solver.PressureSolver):
         def __init__(self, *args, **kwargs):
@@ -730,6 +735,11 @@ def keyhole_pressure() -> None:
             t = time.perf_counter()
             rel = super().solve(s, *args, **kwargs)
             solves.append((self.iterations, self.build_s + time.perf_counter() - t, s.shape))
+            if s.shape not in sweep or len(solves) % SWEEP_EVERY == 0:    # the unit, timed in the run's own state
+                out = np.empty_like(s)
+                laplacian_sweep(s, out)
+                sweep[s.shape] = min([sweep.get(s.shape, np.inf)] + [_timed(lambda: laplacian_sweep(s, out))
+                                                                     for _ in range(SWEEP_REPEATS)])
             return rel
     plain = flow_solver.PressureSolver
     flow_solver.PressureSolver = Recording
@@ -740,11 +750,6 @@ def keyhole_pressure() -> None:
             wall = time.perf_counter() - t0
     finally:
         flow_solver.PressureSolver = plain
-    sweep = {}
-    for shape in {sh for _, _, sh in solves}:
-        a, out = np.random.rand(*shape), np.zeros(shape)
-        laplacian_sweep(a, out)
-        sweep[shape] = min(_timed(lambda: laplacian_sweep(a, out)) for _ in range(10))
     df = pd.DataFrame({"iterations": [i for i, _, _ in solves], "seconds": [t for _, t, _ in solves],
                        "cells": [int(np.prod(sh)) for _, _, sh in solves],
                        "sweeps": [t / sweep[sh] for _, t, sh in solves]})
