@@ -360,8 +360,8 @@ def flow_grid_ladder() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for dx in FLOW_LADDER_CELLS_UM:
-            ds = read_checkpoint(run_melt(validate_scene(_flow_ladder_scene(dx, lid=FLOW_LADDER_LID)), Path(tmp) / f"m{dx:g}.nc",
-                                          progress=False))
+            scene = validate_scene(_flow_ladder_scene(dx, lid=FLOW_LADDER_LID))
+            ds = read_checkpoint(run_melt(scene, Path(tmp) / f"m{dx:g}.nc", progress=False))
             row = {"cell_um": dx, **_flow_ladder_row(ds)}
             rows.append(row)
             print(f"  {dx:g} µm: {row['cells']} cells, {row['steps']} steps ({row['flow_steps']} with flow), "
@@ -700,10 +700,10 @@ def hard_case_solid_viscosity() -> None:
 #: its splash have formed.
 KEYHOLE_STUDY = ROOT / "config" / "studies" / "bare_plate_recoil_boiling.yaml"
 KEYHOLE_CASE = {"laser.power_W": 300, "laser.distribution": "uniform", "physics.flow": True}
-#: (n) times the plain sweep of a box shape SWEEP_REPEATS times after its first solve and after every
-#: SWEEP_EVERY-th solve, and keeps the fastest.
-SWEEP_REPEATS, SWEEP_EVERY = 5, 25
 KEYHOLE_T_END_US = 400.0
+#: (n) times the plain sweep of a box shape SWEEP_REPEATS times after its first solve and after every
+#: SWEEP_EVERY-th solve, and keeps the fastest (the first call, which compiles, never is).
+SWEEP_REPEATS, SWEEP_EVERY = 5, 25
 
 
 def _keyhole_scene():
@@ -737,9 +737,8 @@ def keyhole_pressure() -> None:
             solves.append((self.iterations, self.build_s + time.perf_counter() - t, s.shape))
             if s.shape not in sweep or len(solves) % SWEEP_EVERY == 0:    # the unit, timed in the run's own state
                 out = np.empty_like(s)
-                laplacian_sweep(s, out)
-                sweep[s.shape] = min([sweep.get(s.shape, np.inf)] + [_timed(lambda: laplacian_sweep(s, out))
-                                                                     for _ in range(SWEEP_REPEATS)])
+                timed = [_timed(lambda: laplacian_sweep(s, out)) for _ in range(SWEEP_REPEATS)]
+                sweep[s.shape] = min(sweep.get(s.shape, np.inf), *timed)
             return rel
     plain = flow_solver.PressureSolver
     flow_solver.PressureSolver = Recording

@@ -16,6 +16,7 @@ from slmflow.flow.vof import _sweep, reconstruct
 from slmflow.jit import PARALLEL_MIN_SIZE
 
 SHAPE = (18, 22, 26)          # (z, y, x): 10 296 cells, above the parallel threshold
+LINE_TEST_H = 2e-6            # cell size of the line-preconditioner test [m] (its inv_h2 is 1/h²)
 
 
 def _scene():
@@ -118,7 +119,7 @@ def test_viscous_line_preconditioner_kernels_agree_with_their_serial_twins():
     for a, order in enumerate(LINE_ORDER):
         dg = 1e20 * (1 + rng.random(U[a].shape))             # diagonally dominant, like the operator's
         factors = [np.empty(U[a].shape) for _ in range(3)]
-        args = (mu.transpose(order), dg.transpose(order), 2.5e11,       # 1/h² at h = 2 µm
+        args = (mu.transpose(order), dg.transpose(order), 1.0 / LINE_TEST_H ** 2,
                 *(x.transpose(order) for x in factors))
         _assert_same(_both(_line_factor, args, (3, 4, 5)))
         _line_factor(*args)
