@@ -223,7 +223,7 @@ MIN_WIDENING = 1.15
 def test_marangoni_widens_the_pool(tmp_path):
     """Issue 3 §5: Ti-6Al-4V's dσ/dT < 0 drives the surface outward from the hot centre, so the flow pool is
     wider and shallower than the conduction pool of the same track. Recoil is off here: at this power the
-    surface passes boiling and the recoil-driven depression deepens the pool (W/D 1.6 with it, README)."""
+    surface passes boiling and the recoil-driven depression deepens the pool (W/D 1.6 with it, docs/record.md)."""
     from slmflow.config import read_yaml
     from slmflow.metrics import melt_metrics
     base = read_yaml(ROOT / "config" / "studies" / "demo.yaml")["base"]
