@@ -18,7 +18,8 @@
     stencil sweeps measured in the same run (target ≤ 50), cold and warm-started.
 (g) The static droplet (flow/capillary_cases.py) for its full 20 µs at D/Δx = 10, 14, 20: Laplace pressure, spurious velocity.
 (h) One flow step on the paper's grid (active region): seconds, pressure solve in plain-stencil sweeps,
-    multiple of the bandwidth floor. (i) The active region's saving on a single track.
+    multiple of the bandwidth floor (the state moved once), and the bytes the step's kernels must move at
+    the least (kernel_traffic) with the step as a multiple of that second floor. (i) The active region's saving on a single track.
 (j) Melt-pool flow on a grid ladder (8, 5, 4 µm): wall time against the pool's change from the 4 µm grid
     → benchmarks/out/speed_vs_error_flow.csv and .png.
 (k) The pressure solve's tolerance (flow.pressure_tol 1e-5 … 1e-10) on the 5 µm track of (j): wall time and
@@ -146,6 +147,83 @@ def operator_time(solver, a, out) -> float:
     return min(_timed(lambda: apply_operator(a, *g, out)) for _ in range(20))
 
 
+def _array_bytes(args) -> int:
+    """nbytes of the distinct arrays among args (an array passed twice counts once)."""
+    seen = {}
+    for a in args:
+        if isinstance(a, np.ndarray):
+            seen[(a.__array_interface__["data"][0], a.nbytes)] = a.nbytes
+    return sum(seen.values())
+
+
+def _leg_bytes(b0, e0, H, sweeps, down: bool) -> int:
+    """The least traffic of one leg of the V-cycle (multigrid._down_leg / _up_leg), level by level from its
+    hierarchy H: each red–black colour pass reads e, b and the three conductances and writes e; the residual
+    reads e, b, the conductances and writes r; the restriction reads r and writes the coarse b; the
+    prolongation reads the coarse e and updates e; the way down zeroes e first."""
+    from slmflow.flow.multigrid import _HIERARCHY as n
+    total = 0
+    for lv in range(len(H) // n - 1):
+        gx, gy, gz, r = H[n * lv], H[n * lv + 1], H[n * lv + 2], H[n * lv + 3]
+        b = b0 if lv == 0 else H[n * lv + 5]
+        e = e0 if lv == 0 else H[n * lv + 4]
+        g = gx.nbytes + gy.nbytes + gz.nbytes
+        total += 2 * sweeps * (2 * e.nbytes + b.nbytes + g)
+        if down:
+            total += e.nbytes + (e.nbytes + b.nbytes + g + r.nbytes) + (r.nbytes + H[n * (lv + 1) + 5].nbytes)
+        else:
+            total += H[n * (lv + 1) + 4].nbytes + 2 * e.nbytes
+    return total
+
+
+def kernel_traffic(run_once) -> int:
+    """The bytes the Numba kernels of one call of run_once must move at the least: for every kernel called
+    from Python (the njit dispatchers and jit.by_size wrappers of the loaded slmflow modules, found by name
+    in each module, tuples of them included) the nbytes of its distinct array arguments, once per call, and
+    for the V-cycle's two legs, whose kernels are called inside Numba, _leg_bytes. numpy glue between the
+    kernels is not counted, so this is a floor of the floor. The wrappers are removed afterwards."""
+    import numba
+    import slmflow.flow.multigrid as mg
+    counted = [0]
+
+    def is_kernel(v):
+        return isinstance(v, numba.core.registry.CPUDispatcher) or (callable(v) and hasattr(v, "serial")
+                                                                      and hasattr(v, "parallel"))
+
+    def counting(f):
+        def call(*args, **kwargs):
+            counted[0] += _array_bytes(args)
+            return f(*args, **kwargs)
+        return call
+
+    def leg(f, down):
+        def call(b0, e0, H, sweeps):
+            counted[0] += _leg_bytes(b0, e0, H, sweeps, down)
+            return f(b0, e0, H, sweeps)
+        return call
+    saved = []
+    for name, mod in list(sys.modules.items()):
+        if not name.startswith("slmflow") or mod is None:
+            continue
+        for attr, v in list(vars(mod).items()):
+            if mod is mg and attr in ("_down_leg", "_up_leg"):
+                new = leg(v, attr == "_down_leg")
+            elif is_kernel(v):
+                new = counting(v)
+            elif isinstance(v, tuple) and v and all(is_kernel(x) for x in v):
+                new = tuple(counting(x) for x in v)
+            else:
+                continue
+            saved.append((mod, attr, v))
+            setattr(mod, attr, new)
+    try:
+        run_once()
+    finally:
+        for mod, attr, v in saved:
+            setattr(mod, attr, v)
+    return counted[0]
+
+
 def flow_step_speed(bw: float) -> None:
     """One flow step (flow/solver.py, all terms on) on the paper's 180×100×55 grid at 4 µm: a Ti-6Al-4V plate
     with a molten pool of radius 60 µm under gas; the active region (the pool's box plus the band) against the
@@ -193,11 +271,16 @@ def flow_step_speed(bw: float) -> None:
     t_p = time.perf_counter() - t
     t_op = operator_time(ps, a, out)
     floor = 14 * 8 * fb.size / bw
+    moved = kernel_traffic(lambda: solver.step(st, fb, Tb, 1e-7))
+    kernel_floor = moved / bw
     print(f"  active region {fb.shape} = {fb.size} cells of {f.size} ({fb.size / f.size:.1%}); {dt_step:.3f} s per flow step "
           f"(pressure {its[-1][0]} it, viscous CG {its[-1][1]} it); one pressure solve (build + solve to "
           f"{Flow().pressure_tol:g}) {t_p / t_sweep:.0f} plain-stencil sweeps of the box (target ≤ 50), "
           f"{t_p / t_op:.0f} applications of its own operator; step = "
           f"{dt_step / floor:.0f}× the bandwidth floor {floor * 1e3:.2f} ms (target ≤ 3×)")
+    print(f"  the step's kernels move at least {moved / 1e6:.0f} MB ({moved / (8 * fb.size):.0f} arrays of the box, "
+          f"{moved / (14 * 8 * fb.size):.0f}× the floor's 14): {kernel_floor * 1e3:.1f} ms at the triad's bandwidth; "
+          f"the step is {dt_step / kernel_floor:.1f}× that")
 
 
 #: Simulated time of the warm-up run that compiles the melt stage's kernels before (i) is timed [µs]: past
