@@ -17,6 +17,11 @@ from slmflow.jit import PARALLEL_MIN_SIZE
 
 SHAPE = (18, 22, 26)          # (z, y, x): 10 296 cells, above the parallel threshold
 LINE_TEST_H = 2e-6            # cell size of the line-preconditioner test [m] (its inv_h2 is 1/h²)
+TEST_H = 4e-6                 # cell size of the other kernels' tests [m]
+MU_MAX = 10.0 ** 7.5          # the largest viscosity the tests draw [Pa s] (issue 3's solid-like μs)
+#: Scale of the line test's diagonal: above 2 μ_max / h² (1.6e19 at LINE_TEST_H), so the lines stay
+#: diagonally dominant as the operator's are.
+LINE_DIAG_SCALE = 1e20
 
 
 def _scene():
@@ -81,43 +86,43 @@ def test_curvature_surface_force_and_projection_agree_with_their_serial_twins():
     _assert_same(_both(csf_face_forces, (f, kappa, 1.5, 1.0, *Fs), (4, 5, 6)))
     _assert_same(_both(divergence, (*U, 1.0, np.empty(SHAPE)), (4,)))
     beta = tuple(1.0 / (1 + 4419 * rng.random(u.shape)) for u in U)
-    _assert_same(_both(correct, (*U, rng.standard_normal(SHAPE), *beta, 1e-7, 4e-6), (0, 1, 2)))
+    _assert_same(_both(correct, (*U, rng.standard_normal(SHAPE), *beta, 1e-7, TEST_H), (0, 1, 2)))
 
 
 def test_dissipation_kernels_agree_with_their_serial_twins():
     from slmflow.flow.energy_advection import _normal_heat as normal, _shear_heat as shear
     from slmflow.flow.viscosity import _edge_harmonic as edge
     f, U, rng = _scene()
-    mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
+    mu = 10.0 ** rng.uniform(-5, np.log10(MU_MAX), SHAPE)
     for a, b in ((0, 1), (0, 2), (1, 2)):
         E = np.empty(tuple(n + (ax in (a, b)) for ax, n in enumerate(SHAPE)))
         pair = _both(edge, (mu, a, b, E), (3,))
         _assert_same(pair)
         E = pair[0][1][0]
-        _assert_same(_both(shear, (U[a], U[b], E, a, b, 4e-6, np.empty_like(E), rng.random(SHAPE)), (6,)))
-    _assert_same(_both(normal, (*U, mu, 4e-6, np.empty(SHAPE)), (5,)))
+        _assert_same(_both(shear, (U[a], U[b], E, a, b, TEST_H, np.empty_like(E), rng.random(SHAPE)), (6,)))
+    _assert_same(_both(normal, (*U, mu, TEST_H, np.empty(SHAPE)), (5,)))
 
 
 def test_viscous_operator_kernels_agree_with_their_serial_twins():
     from slmflow.flow.projection import FRAMES
     from slmflow.flow.viscosity import edge_viscosities, stress_apply
     f, U, rng = _scene()
-    mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
+    mu = 10.0 ** rng.uniform(-5, np.log10(MU_MAX), SHAPE)
     E = edge_viscosities(mu)
     for a in range(3):
         _, b, c = FRAMES[a]
         diag = rng.random(U[a].shape)
         args = (np.empty(U[a].shape), U[a], U[b], U[c], mu, E[tuple(sorted((a, b)))], E[tuple(sorted((a, c)))],
-                diag, 2.5e5)
+                diag, 1.0 / TEST_H)
         _assert_same(_both(stress_apply[a], args, (0,)))
 
 
 def test_viscous_line_preconditioner_kernels_agree_with_their_serial_twins():
     from slmflow.flow.viscosity import LINE_ORDER, _line_factor, _line_solve
     f, U, rng = _scene()
-    mu = 10.0 ** rng.uniform(-5, 7.5, SHAPE)
+    mu = 10.0 ** rng.uniform(-5, np.log10(MU_MAX), SHAPE)
     for a, order in enumerate(LINE_ORDER):
-        dg = 1e20 * (1 + rng.random(U[a].shape))             # diagonally dominant, like the operator's
+        dg = LINE_DIAG_SCALE * (1 + rng.random(U[a].shape))
         factors = [np.empty(U[a].shape) for _ in range(3)]
         args = (mu.transpose(order), dg.transpose(order), 1.0 / LINE_TEST_H ** 2,
                 *(x.transpose(order) for x in factors))
@@ -135,9 +140,9 @@ def test_surface_force_and_face_mean_kernels_agree_with_their_serial_twins():
     T = 1500 + 800 * rng.random(SHAPE)
     faces = [np.empty(u.shape) for u in U]
     cells = [np.empty(SHAPE) for _ in range(3)]
-    _assert_same(_both(_marangoni, (f, T, rng.random(SHAPE), -2.6e-4, 4e-6, *cells), (5, 6, 7)))
+    _assert_same(_both(_marangoni, (f, T, rng.random(SHAPE), -2.6e-4, TEST_H, *cells), (5, 6, 7)))
     p_faces = [1e5 * rng.random(u.shape) for u in U]
-    _assert_same(_both(_recoil, (f, *p_faces, 4e-6, *faces), (5, 6, 7)))
+    _assert_same(_both(_recoil, (f, *p_faces, TEST_H, *faces), (5, 6, 7)))
     for axis in range(3):
         _assert_same(_both(_face_mean, (T, axis, np.empty(U[axis].shape)), (2,)))
 
