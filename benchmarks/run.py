@@ -19,7 +19,8 @@
 (g) The static droplet (flow/capillary_cases.py) for its full 20 µs at D/Δx = 10, 14, 20: Laplace pressure, spurious velocity.
 (h) One flow step on the paper's grid (active region): seconds, pressure solve in plain-stencil sweeps,
     multiple of the bandwidth floor (the state moved once), and the bytes the step's kernels must move at
-    the least (kernel_traffic) with the step as a multiple of that second floor. (i) The active region's saving on a single track.
+    the least (kernel_traffic) with the step as a multiple of that second floor.
+(i) The active region's saving on a single track.
 (j) Melt-pool flow on a grid ladder (8, 5, 4 µm): wall time against the pool's change from the 4 µm grid
     → benchmarks/out/speed_vs_error_flow.csv and .png.
 (k) The pressure solve's tolerance (flow.pressure_tol 1e-5 … 1e-10) on the 5 µm track of (j): wall time and
@@ -224,6 +225,12 @@ def kernel_traffic(run_once) -> int:
     return counted[0]
 
 
+#: (h): the step size [s], below every stability limit of its pool, and the arrays the bandwidth floor moves
+#: once a step (α1, T, h, three velocity components and p, read and written; see flow_step_speed).
+FLOW_STEP_DT_S = 1e-7
+FLOOR_ARRAYS = 14
+
+
 def flow_step_speed(bw: float) -> None:
     """One flow step (flow/solver.py, all terms on) on the paper's 180×100×55 grid at 4 µm: a Ti-6Al-4V plate
     with a molten pool of radius 60 µm under gas; the active region (the pool's box plus the band) against the
@@ -252,11 +259,11 @@ def flow_step_speed(bw: float) -> None:
     fb, Tb = f[box].copy(), T[box].copy()
     solver = FlowSolver(flow_properties(sc, mat), FlowTerms(), h)
     st = FlowState.zeros(fb.shape)
-    solver.step(st, fb, Tb, 1e-7)                                   # compile and start the flow
+    solver.step(st, fb, Tb, FLOW_STEP_DT_S)                         # compile and start the flow
     n, t = 5, time.perf_counter()
     its = []
     for _ in range(n):
-        solver.step(st, fb, Tb, 1e-7)
+        solver.step(st, fb, Tb, FLOW_STEP_DT_S)
         its.append((solver.stats["pressure_iterations"], solver.stats["viscous_iterations"]))
     dt_step = (time.perf_counter() - t) / n
     a, out = np.random.rand(*fb.shape), np.zeros(fb.shape)
@@ -270,16 +277,17 @@ def flow_step_speed(bw: float) -> None:
     ps.solve(np.random.default_rng(0).normal(size=fb.shape), phi, tol=Flow().pressure_tol)
     t_p = time.perf_counter() - t
     t_op = operator_time(ps, a, out)
-    floor = 14 * 8 * fb.size / bw
-    moved = kernel_traffic(lambda: solver.step(st, fb, Tb, 1e-7))
+    floor_bytes = FLOOR_ARRAYS * fb.nbytes
+    floor = floor_bytes / bw
+    moved = kernel_traffic(lambda: solver.step(st, fb, Tb, FLOW_STEP_DT_S))
     kernel_floor = moved / bw
     print(f"  active region {fb.shape} = {fb.size} cells of {f.size} ({fb.size / f.size:.1%}); {dt_step:.3f} s per flow step "
           f"(pressure {its[-1][0]} it, viscous CG {its[-1][1]} it); one pressure solve (build + solve to "
           f"{Flow().pressure_tol:g}) {t_p / t_sweep:.0f} plain-stencil sweeps of the box (target ≤ 50), "
           f"{t_p / t_op:.0f} applications of its own operator; step = "
           f"{dt_step / floor:.0f}× the bandwidth floor {floor * 1e3:.2f} ms (target ≤ 3×)")
-    print(f"  the step's kernels move at least {moved / 1e6:.0f} MB ({moved / (8 * fb.size):.0f} arrays of the box, "
-          f"{moved / (14 * 8 * fb.size):.0f}× the floor's 14): {kernel_floor * 1e3:.1f} ms at the triad's bandwidth; "
+    print(f"  the step's kernels move at least {moved / 1e6:.0f} MB ({moved / fb.nbytes:.0f} arrays of the box, "
+          f"{moved / floor_bytes:.0f}× the floor's {FLOOR_ARRAYS}): {kernel_floor * 1e3:.1f} ms at the triad's bandwidth; "
           f"the step is {dt_step / kernel_floor:.1f}× that")
 
 

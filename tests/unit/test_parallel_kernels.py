@@ -18,8 +18,8 @@ from slmflow.jit import PARALLEL_MIN_SIZE
 SHAPE = (18, 22, 26)          # (z, y, x): 10 296 cells, above the parallel threshold
 LINE_TEST_H = 2e-6            # cell size of the line-preconditioner test [m] (its inv_h2 is 1/h²)
 TEST_H = 4e-6                 # cell size of the other kernels' tests [m]
-MU_MAX = 10.0 ** 7.5          # the largest viscosity the tests draw [Pa s] (issue 3's solid-like μs)
-#: Scale of the line test's diagonal: above 2 μ_max / h² (1.6e19 at LINE_TEST_H), so the lines stay
+LOG10_MU = (-5.0, 7.5)        # the viscosities the tests draw [log10 Pa s]: gas to issue 3's solid-like μs
+#: Scale of the line test's diagonal: above 2·10^LOG10_MU[1] / h² (1.6e19 at LINE_TEST_H), so the lines stay
 #: diagonally dominant as the operator's are.
 LINE_DIAG_SCALE = 1e20
 
@@ -93,7 +93,7 @@ def test_dissipation_kernels_agree_with_their_serial_twins():
     from slmflow.flow.energy_advection import _normal_heat as normal, _shear_heat as shear
     from slmflow.flow.viscosity import _edge_harmonic as edge
     f, U, rng = _scene()
-    mu = 10.0 ** rng.uniform(-5, np.log10(MU_MAX), SHAPE)
+    mu = 10.0 ** rng.uniform(*LOG10_MU, SHAPE)
     for a, b in ((0, 1), (0, 2), (1, 2)):
         E = np.empty(tuple(n + (ax in (a, b)) for ax, n in enumerate(SHAPE)))
         pair = _both(edge, (mu, a, b, E), (3,))
@@ -107,7 +107,7 @@ def test_viscous_operator_kernels_agree_with_their_serial_twins():
     from slmflow.flow.projection import FRAMES
     from slmflow.flow.viscosity import edge_viscosities, stress_apply
     f, U, rng = _scene()
-    mu = 10.0 ** rng.uniform(-5, np.log10(MU_MAX), SHAPE)
+    mu = 10.0 ** rng.uniform(*LOG10_MU, SHAPE)
     E = edge_viscosities(mu)
     for a in range(3):
         _, b, c = FRAMES[a]
@@ -120,7 +120,7 @@ def test_viscous_operator_kernels_agree_with_their_serial_twins():
 def test_viscous_line_preconditioner_kernels_agree_with_their_serial_twins():
     from slmflow.flow.viscosity import LINE_ORDER, _line_factor, _line_solve
     f, U, rng = _scene()
-    mu = 10.0 ** rng.uniform(-5, np.log10(MU_MAX), SHAPE)
+    mu = 10.0 ** rng.uniform(*LOG10_MU, SHAPE)
     for a, order in enumerate(LINE_ORDER):
         dg = LINE_DIAG_SCALE * (1 + rng.random(U[a].shape))
         factors = [np.empty(U[a].shape) for _ in range(3)]
