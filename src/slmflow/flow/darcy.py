@@ -13,8 +13,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from .projection import face_mean
+from .terms import FaceContext
+
 
 def darcy_coefficient(alpha1: np.ndarray, melt_fraction: np.ndarray, K_c: float, C_k: float) -> np.ndarray:
     """D [kg m⁻³ s⁻¹] per cell from α1 and the melt fraction f_m(T) of the metal (α_m = α1 f_m)."""
     am = alpha1 * melt_fraction
     return K_c * (alpha1 - am) ** 2 / (am ** 3 + C_k)
+
+
+class DarcyDamping:
+    """The Darcy term as a Damping of the flow step (terms.py): D on the faces, the mean of its two cells."""
+
+    name = "darcy"
+
+    def __init__(self, K_c: float, C_k: float):
+        self.K_c, self.C_k = K_c, C_k
+
+    def face_coefficient(self, ctx: FaceContext) -> tuple[np.ndarray, ...]:
+        return face_mean(darcy_coefficient(ctx.f, ctx.melt_fraction, self.K_c, self.C_k))

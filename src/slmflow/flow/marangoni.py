@@ -20,6 +20,7 @@ from numba import njit, prange
 
 from ..jit import by_size
 from .projection import face_mean_axis, zero_walls
+from .terms import FaceContext
 
 
 @njit(cache=True, inline="always")
@@ -73,3 +74,13 @@ def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.n
         zero_walls(fa, a)
         faces.append(fa)
     return tuple(faces)
+
+
+class MarangoniForce:
+    """The Marangoni stress as a FaceForce of the flow step (terms.py); capillary: internal to a body."""
+
+    name = "marangoni"
+    capillary = True
+
+    def face_forces(self, ctx: FaceContext) -> tuple[np.ndarray, ...]:
+        return marangoni_face_forces(ctx.f, ctx.T, ctx.melt_fraction, ctx.props.dsigma_dT, ctx.dx)

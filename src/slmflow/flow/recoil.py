@@ -15,6 +15,7 @@ from numba import njit, prange
 
 from ..jit import by_size
 from .projection import face_mean
+from .terms import FaceContext
 
 
 @njit(cache=True, parallel=True)
@@ -42,3 +43,13 @@ def recoil_face_forces(alpha1: np.ndarray, p_recoil: np.ndarray, h: float) -> tu
     faces = (np.empty((nx + 1, ny, nz)), np.empty((nx, ny + 1, nz)), np.empty((nx, ny, nz + 1)))
     _recoil(np.ascontiguousarray(alpha1, dtype=float), *face_mean(p_recoil), float(h), *faces)
     return faces
+
+
+class RecoilForce:
+    """The recoil pressure as a FaceForce of the flow step (terms.py); not capillary: it pushes a free body."""
+
+    name = "recoil"
+    capillary = False
+
+    def face_forces(self, ctx: FaceContext) -> tuple[np.ndarray, ...]:
+        return recoil_face_forces(ctx.f, ctx.props.recoil_of_T(ctx.T), ctx.dx)

@@ -5,12 +5,13 @@ or a verification case's box).
 ``FlowSolver.step(state, f, T, dt)`` advances, in this order (incremental-pressure projection):
 
 1. properties at tⁿ: ρ = α1ρ1 + (1 − α1)ρ2 and μ = α1μ1(T) + (1 − α1)μ2 (Eq. 7, 14) in the cells; face
-   densities ρ_f (projection.face_density); the Darcy coefficient D (darcy.py) when physics.darcy
-2. surface forces on the faces, each only when its term is on, times 2ρ_f/(ρ1 + ρ2) (Eq. 8):
-   surface tension (balanced-force CSF, height-function κ), Marangoni stress, recoil pressure; the net
-   capillary force (surface tension + Marangoni) on a free body of metal is removed (surface_tension.py)
+   densities ρ_f (projection.face_density); the sum D_f of the active implicit dampings on the faces
+   (terms.Damping: Darcy, darcy.py)
+2. face forces of the active terms (terms.FaceForce), each times 2ρ_f/(ρ1 + ρ2) (Eq. 8): the capillary
+   ones, surface tension (balanced-force CSF, height-function κ) and Marangoni stress, summed and freed of
+   their net force on each free body of metal (surface_tension.py); then the recoil pressure
 3. predictor right-hand side r = ρ_f uⁿ/Δt + ρ_f g + F − ∇pⁿ (uⁿ already advected: step 6 of the step before)
-4. implicit viscous stress and Darcy damping: (ρ_f/Δt + D_f) u* − ∇·(μ(∇u* + ∇u*ᵀ)) = r (viscosity.py)
+4. implicit viscous stress and damping: (ρ_f/Δt + D_f) u* − ∇·(μ(∇u* + ∇u*ᵀ)) = r (viscosity.py)
 5. projection: ∇·(β∇φ) = ∇·u*/Δt with β = 1/(ρ_f + Δt D_f) (multigrid.py); uⁿ⁺¹ = u* − Δt β∇φ,
    pⁿ⁺¹ = pⁿ + φ. Forces and ∇p share the faces and β, so a pressure jump that balances a surface force
    (a droplet at rest) cancels it exactly
@@ -36,14 +37,15 @@ from typing import Callable
 import numpy as np
 
 from .curvature import curvature
-from .darcy import darcy_coefficient
+from .darcy import DarcyDamping
 from .energy_advection import dissipation, energy_sweep, temperature_of
-from .marangoni import marangoni_face_forces
+from .marangoni import MarangoniForce
 from .momentum_advection import advection_dt, momentum_sweep
 from .multigrid import PressureSolver
-from .projection import correct, divergence, face_density, face_mean, zero_walls
-from .recoil import recoil_face_forces
-from .surface_tension import capillary_dt, csf_face_forces, remove_net_force
+from .projection import correct, divergence, face_density, zero_walls
+from .recoil import RecoilForce
+from .surface_tension import SurfaceTensionForce, capillary_dt, remove_net_force
+from .terms import Damping, FaceContext, FaceForce
 from .viscosity import VISCOUS_TOL, ViscousSolve
 from .vof import MAX_SWEEP_COURANT, VOFAdvection
 
@@ -116,8 +118,15 @@ class FlowSolver:
         """curvature_of(f, h, kappa) fills κ in the cut cells (NaN elsewhere): the height functions of
         curvature.py; a verification case may pass the exact κ to isolate the force balance."""
         self.props, self.terms, self.h = props, terms, h
-        self.curvature_of = curvature_of
         self.pressure_tol, self.viscous_tol = pressure_tol, viscous_tol
+        self.face_forces: list[FaceForce] = []      # off means absent: only the active terms (terms.py)
+        if terms.surface_tension:
+            self.face_forces.append(SurfaceTensionForce(curvature_of))
+        if terms.marangoni:
+            self.face_forces.append(MarangoniForce())
+        if terms.recoil:
+            self.face_forces.append(RecoilForce())
+        self.dampings: list[Damping] = [DarcyDamping(props.K_c, props.C_k)] if terms.darcy else []
         self._vof: dict[tuple, VOFAdvection] = {}
         self.sweeps = 0
         self.force_accel = 0.0
@@ -150,29 +159,33 @@ class FlowSolver:
             adv = self._vof[shape] = VOFAdvection(shape, (self.h,) * 3)
         return adv
 
-    def surface_forces(self, f: np.ndarray, T: np.ndarray, fm: np.ndarray | None, rho_f) -> list[np.ndarray]:
-        """Step 2: the weighted face forces of the active surface terms [N/m³]."""
-        pr, h, tm = self.props, self.h, self.terms
-        F = [np.zeros_like(r) for r in rho_f]
-        if tm.surface_tension:
-            kappa = np.empty_like(f)
-            self.curvature_of(f, h, kappa)
-            Fs = [np.zeros_like(r) for r in rho_f]
-            csf_face_forces(f, kappa, pr.sigma, h, *Fs)
-            for a in range(3):
-                F[a] += Fs[a]
-        if tm.marangoni:
-            for a, Fm in enumerate(marangoni_face_forces(f, T, fm, pr.dsigma_dT, h)):
-                F[a] += Fm
-        weight = [2.0 * r / (pr.rho1 + pr.rho2) for r in rho_f]   # Eq. 8: 2ρ/(ρ1 + ρ2)
+    def surface_forces(self, ctx: FaceContext) -> list[np.ndarray]:
+        """Step 2: the weighted face forces of the active face terms [N/m³] (terms.FaceForce): the capillary
+        ones summed, weighted and freed of their net force on each free body, then the others, weighted."""
+        pr = self.props
+        F = [np.zeros_like(r) for r in ctx.rho_f]
+        capillary = [t for t in self.face_forces if t.capillary]
+        for term in capillary:
+            for a, Fa in enumerate(term.face_forces(ctx)):
+                F[a] += Fa
+        weight = [2.0 * r / (pr.rho1 + pr.rho2) for r in ctx.rho_f]   # Eq. 8: 2ρ/(ρ1 + ρ2)
         for a in range(3):
             F[a] *= weight[a]
-        if tm.surface_tension or tm.marangoni:
-            self.free_bodies = remove_net_force(F, f, rho_f)   # internal forces: no net force on a free body
-        if tm.recoil:
-            for a, Fr in enumerate(recoil_face_forces(f, pr.recoil_of_T(T), h)):
-                F[a] += Fr * weight[a]
+        if capillary:
+            self.free_bodies = remove_net_force(F, ctx.f, ctx.rho_f)   # internal forces: no net force on a free body
+        for term in self.face_forces:
+            if not term.capillary:
+                for a, Fa in enumerate(term.face_forces(ctx)):
+                    F[a] += Fa * weight[a]
         return F
+
+    def damping(self, ctx: FaceContext) -> list[np.ndarray] | None:
+        """Step 1: the sum D_f of the active implicit dampings on the faces (terms.Damping); None without any."""
+        D_f = None
+        for term in self.dampings:
+            D = term.face_coefficient(ctx)
+            D_f = list(D) if D_f is None else [Da + Db for Da, Db in zip(D_f, D)]
+        return D_f
 
     def balance_pressure(self, state: FlowState, f: np.ndarray, T: np.ndarray) -> None:
         """Set state.p to the pressure that holds the fluid at rest against the surface forces and gravity
@@ -182,8 +195,7 @@ class FlowSolver:
         κ then starts at 3e-2 m/s instead of round-off. Call it once where a run starts at rest."""
         pr = self.props
         rho_f = face_density(f, pr.rho1, pr.rho2)
-        fm = pr.melt_fraction_of_T(T) if self.terms.marangoni else None
-        F = self.surface_forces(f, T, fm, rho_f)
+        F = self.surface_forces(FaceContext(f, T, rho_f, self.h, pr))
         G = []
         for a in range(3):
             g = F[a] / rho_f[a]
@@ -204,10 +216,10 @@ class FlowSolver:
         # 1. properties
         rho_f = face_density(f, pr.rho1, pr.rho2)
         mu = f * pr.mu1_of_T(T) + (1.0 - f) * pr.mu2
-        fm = pr.melt_fraction_of_T(T) if (tm.darcy or tm.marangoni) else None
-        D_f = face_mean(darcy_coefficient(f, fm, pr.K_c, pr.C_k)) if tm.darcy else None
+        ctx = FaceContext(f, T, rho_f, h, pr)
+        D_f = self.damping(ctx)
         # 2. surface forces
-        F = self.surface_forces(f, T, fm, rho_f)
+        F = self.surface_forces(ctx)
         self.force_accel = max(float(np.abs(Fa / ra).max()) for Fa, ra in zip(F, rho_f))
         # 3. predictor right-hand side
         rhs = []

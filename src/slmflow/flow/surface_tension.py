@@ -21,12 +21,14 @@ wall, as the real one does, and is left alone.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 from numba import njit, prange
 from scipy import ndimage
 
 from ..jit import by_size
+from .terms import FaceContext
 from .vof import PURE
 
 #: Neighbours that join cut cells into one body: all 26 (bodies that touch at an edge or a corner are one).
@@ -101,3 +103,21 @@ def remove_net_force(F: list[np.ndarray], f: np.ndarray, rho_f: tuple[np.ndarray
             Fa, ra = F[a][tuple(faces)], rho_f[a][tuple(faces)]
             Fa[on] -= ra[on] * (Fa[on].sum() / ra[on].sum())
     return int(free.sum())
+
+
+class SurfaceTensionForce:
+    """Surface tension as a FaceForce of the flow step (terms.py): balanced-force CSF with the curvature of
+    `curvature_of(f, dx, kappa)` (the height functions of curvature.py, or a verification case's exact κ)."""
+
+    name = "surface_tension"
+    capillary = True
+
+    def __init__(self, curvature_of: Callable):
+        self.curvature_of = curvature_of
+
+    def face_forces(self, ctx: FaceContext) -> list[np.ndarray]:
+        kappa = np.empty_like(ctx.f)
+        self.curvature_of(ctx.f, ctx.dx, kappa)
+        Fs = [np.zeros_like(r) for r in ctx.rho_f]
+        csf_face_forces(ctx.f, kappa, ctx.props.sigma, ctx.dx, *Fs)
+        return Fs
