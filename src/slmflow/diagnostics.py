@@ -98,3 +98,43 @@ def _surface_max(per_layer: np.ndarray, kt: int, frac: float) -> float:
     if 1 <= kt < per_layer.size and np.isfinite(per_layer[kt]) and np.isfinite(per_layer[kt - 1]):
         best = max(best, float(per_layer[kt] + frac * (per_layer[kt] - per_layer[kt - 1])))
     return best
+
+
+#: The melt stage's diagnostics time series: name → (units, long name).
+MELT_DIAGNOSTICS = {
+    "peak_T": ("K", "peak temperature of the metal"),
+    "pool_length": ("m", "melt-pool length along x (liquidus isosurface)"),
+    "pool_width": ("m", "melt-pool width along y (liquidus isosurface)"),
+    "pool_depth": ("m", "melt-pool depth below the bed top (liquidus isosurface)"),
+    "beam_x": ("m", "beam centre x"),
+    "beam_y": ("m", "beam centre y"),
+    "absorbed_power": ("W", "laser power absorbed by the grid in the last step"),
+    "absorbed_energy": ("J", "laser energy absorbed since the start"),
+    "stored_energy": ("J", "change of the stored enthalpy (sensible + latent) since the start"),
+    "lost_energy": ("J", "energy lost through the surface (convection + radiation + evaporation) since the start"),
+    "boundary_energy": ("J", "heat taken by Dirichlet cells since the start"),
+    "dissipated_energy": ("J", "viscous dissipation added to the enthalpy since the start (flow only)"),
+    "ejected_energy": ("J", "enthalpy of the metal that left since the start: through an absorbing lid (flow.lid) or as vapour (flow.vaporize_above_K)"),
+    "balance_error": ("1", "(stored − absorbed + lost + boundary − dissipated + ejected) / absorbed"),
+    "max_speed": ("m s-1", "largest face velocity (flow only; 0 without flow)"),
+}
+
+
+def melt_diagnostics(model, initial_energy: float) -> dict[str, float]:
+    """One sample of MELT_DIAGNOSTICS (and its time) from a MeltModel; initial_energy [J] is Σ h·V at the start."""
+    T, a = model.T, model.alpha
+    metal = a >= 0.5
+    L, W, D = melt_pool_size(T, a, model.grid.dx, model.material.spec.liquidus_K, model.bed_top)
+    X, Y, _ = model.laser.path.position(model.time)
+    stored = model.stored_energy() - initial_energy
+    tl = model.tally
+    absorbed = tl.absorbed
+    row = {"time": model.time, "peak_T": float(T[metal].max()) if metal.any() else float(T.max()),
+           "pool_length": L, "pool_width": W, "pool_depth": D, "beam_x": X, "beam_y": Y,
+           "absorbed_power": model.last_power, "absorbed_energy": absorbed, "stored_energy": stored,
+           "lost_energy": tl.lost_total, "boundary_energy": tl.boundary,
+           "dissipated_energy": tl.dissipated, "ejected_energy": tl.ejected,
+           "balance_error": (stored - absorbed + tl.lost_total + tl.boundary - tl.dissipated + tl.ejected) / absorbed
+           if absorbed > 0 else 0.0,
+           "max_speed": model.flow.solver.umax if model.flow is not None and model.flow.box is not None else 0.0}
+    return {k: float(v) for k, v in row.items()}

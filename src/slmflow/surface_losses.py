@@ -104,6 +104,7 @@ class SurfaceLosses:
     def __init__(self, scene: Scene, material: Material, tables: PropertyTables, alpha: np.ndarray, dx: float):
         self.idx, self.grad = interface_density(alpha, dx)
         self.alpha = alpha
+        self.dx = dx
         self.vol = dx ** 3
         s, env, ph, tb = material.spec, scene.environment, scene.physics, tables
         common = (tb.c1, tb.rho_c2, tb.T0, 1.0 / tb.dT, self.vol)
@@ -119,7 +120,7 @@ class SurfaceLosses:
 
     def update(self, alpha: np.ndarray) -> None:
         """Follow a moved interface (the flow changed α')."""
-        self.idx, self.grad = interface_density(alpha, np.cbrt(self.vol))
+        self.idx, self.grad = interface_density(alpha, self.dx)
         self.alpha = alpha
 
     @property

@@ -65,8 +65,7 @@ def test_absorbing_lid_books_the_spatter_it_takes(flow_scene):
     model.alpha[blob] = 1.0
     model.T[blob] = model.material.spec.liquidus_K + 200.0
     model.h[:] = model.conduction.enthalpy(model.T)
-    model.conduction.prepare(model.T)
-    model.losses.update(model.alpha)
+    model.state_changed()
     vol0, E0 = model.alpha.sum() * model.grid.cell_volume, model.stored_energy()
     taken = model.alpha[-1].sum() * model.grid.cell_volume
     for _ in range(3):
@@ -95,8 +94,7 @@ def test_metal_above_the_vapour_limit_leaves_with_its_volume_and_enthalpy_booked
     model.alpha[cell] = 0.05
     model.T[cell] = 12000.0
     model.h[:] = model.conduction.enthalpy(model.T)
-    model.conduction.prepare(model.T)
-    model.losses.update(model.alpha)
+    model.state_changed()
     vol0, E0 = model.alpha.sum() * model.grid.cell_volume, model.stored_energy()
     model.step(model.stable_dt())
     tl = model.tally
