@@ -1,6 +1,6 @@
 """`make bench`: speed against error, and speed.
 
-(a) Eagar–Tsai case (tests/physics/test_eagar_tsai.py) on a grid ladder: wall time vs relative error of
+(a) Eagar–Tsai case (verification/conduction.py) on a grid ladder: wall time vs relative error of
     melt-pool length, width and depth → benchmarks/out/speed_vs_error_thermal.csv and .png.
 (b) The thermal step on the paper's 180×100×55 grid: cell-updates/s, and the bandwidth it reaches
     (bytes the conduction kernel must move per cell × cell-updates/s; it works in place, so these are the
@@ -12,11 +12,11 @@
     10 000-particle bed in it, side by side.
 (d) Powder: gas on vs off on the demo pack and layer scenes (packing fraction and run time), and the
     spread-layer packing fraction over seeds (mean ± standard deviation) → benchmarks/out/powder_*.csv.
-(e) Geometric VOF advection (flow/vof_cases.py): reversed vortex 32–128², Zalesak 100–200², LeVeque 3-D
+(e) Geometric VOF advection (verification/vof.py): reversed vortex 32–128², Zalesak 100–200², LeVeque 3-D
     32–64³: E1, volume error, bounds, ns per cell and step → benchmarks/out/vof_cases.csv.
 (f) The pressure solve (flow/multigrid.py) on 180×100×55 at density ratio 4420:1, in plain 7-point
     stencil sweeps measured in the same run (target ≤ 50), cold and warm-started.
-(g) The static droplet (flow/capillary_cases.py) for its full 20 µs at D/Δx = 10, 14, 20: Laplace pressure, spurious velocity.
+(g) The static droplet (verification/capillary.py) for its full 20 µs at D/Δx = 10, 14, 20: Laplace pressure, spurious velocity.
 (h) One flow step on the paper's grid (active region): seconds, pressure solve in plain-stencil sweeps,
     multiple of the bandwidth floor (the state moved once), and the bytes the step's kernels must move at
     the least (kernel_traffic) with the step as a multiple of that second floor.
@@ -329,7 +329,7 @@ DROPLET_CELLS_UM = (4.0, DROPLET_D_UM / 14, DROPLET_D_UM / 20)
 def static_droplet_bench() -> None:
     """The static Ti-6Al-4V droplet of issue 3 §3 for the full 20 µs: Laplace pressure and spurious velocity,
     at the issue's Δx = 4 µm and on two finer grids (how the spurious velocity falls with the curvature error)."""
-    from slmflow.flow.capillary_cases import static_droplet
+    from slmflow.verification.capillary import static_droplet
     prev = None
     for dx in DROPLET_CELLS_UM:
         r = static_droplet(D_um=DROPLET_D_UM, t_end_us=20.0, dx_um=dx)
@@ -344,14 +344,13 @@ def static_droplet_bench() -> None:
 
 def speed_vs_error() -> None:
     import pandas as pd
-    from slmflow.analytic import eagar_tsai_pool
-    from tests.physics import test_eagar_tsai as et
+    from slmflow.verification import conduction as et
 
-    ref = eagar_tsai_pool(et.T_RISE, Q=et.Q_W, rho=et.RHO, c=et.C, alpha=et.ALPHA, sigma=et.R0_UM * 1e-6 / 2, v=et.V)
+    ref = et.eagar_tsai_reference()
     rows = []
     for dx in (20.0, 16.0, 10.0, 8.0, 5.0):
         t = time.perf_counter()
-        got = et.run_case(dx, size=(1600, 480, 240), travel=1200)
+        got = et.eagar_tsai_case(dx, size=(1600, 480, 240), travel=1200)
         wall = time.perf_counter() - t
         row = {"cell_um": dx, "R0_over_dx": et.R0_UM / dx, "wall_s": wall}
         for name, g, r in zip(("length", "width", "depth"), got, ref):
@@ -689,9 +688,9 @@ def powder_gas_and_seeds() -> None:
 
 
 def vof_advection() -> None:
-    """Geometric VOF cases (flow/vof_cases.py): E1, volume error, bounds and cost per cell and step."""
+    """Geometric VOF cases (verification/vof.py): E1, volume error, bounds and cost per cell and step."""
     import pandas as pd
-    from slmflow.flow import vof_cases as C
+    from slmflow.verification import vof as C
     rows = []
     for name, fun, sizes in (("reversed_vortex", C.reversed_vortex, (32, 64, 128)), ("zalesak", C.zalesak, (100, 200)),
                              ("leveque_3d", C.leveque, (32, 64))):

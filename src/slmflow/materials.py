@@ -1,6 +1,7 @@
 """Temperature-dependent material laws (paper Eq. 9, 14, 15 and the melt fraction of Eq. 8).
 
-A material file (``config/materials/*.yaml``) gives, per alloy, piecewise polynomials in T for the metal's
+A material file (``src/slmflow/data/materials/*.yaml``, shipped with the package; ``config/materials`` links
+there) gives, per alloy, piecewise polynomials in T for the metal's
 density ρ1 [kg/m³], heat capacity C1 [J/kg/K] and conductivity k1 [W/m/K] (Eq. 15 for Ti-6Al-4V), the
 solidus/liquidus/boiling temperatures, latent heats, surface-tension constants (Eq. 9), viscosity limits
 (Eq. 14), the laser attenuation coefficient γ1 (Eq. 13) and the protective gas (phase 2).
@@ -29,7 +30,8 @@ R_GAS = 8.314462618
 #: Stefan–Boltzmann constant [W/m²/K⁴].
 SIGMA_SB = 5.670374419e-8
 
-MATERIALS_DIR = Path(__file__).resolve().parents[2] / "config" / "materials"
+#: The named materials: package data, so a non-editable install finds them (config/materials links here).
+MATERIALS_DIR = Path(__file__).resolve().parent / "data" / "materials"
 
 
 class _Strict(BaseModel):
@@ -184,7 +186,7 @@ def gamma2(cell_m: float) -> float:
 
 
 def load_material(name_or_path: str) -> Material:
-    """Load a material by name (``config/materials/<name>.yaml``) or by path; InputError when bad."""
+    """Load a material by name (``MATERIALS_DIR/<name>.yaml``) or by path; InputError when bad."""
     path = Path(name_or_path)
     if not path.suffix:
         path = MATERIALS_DIR / f"{name_or_path}.yaml"

@@ -4,7 +4,7 @@ gas, low viscosity: Ohnesorge 0.003) run by the melt-pool FlowSolver: the period
 
 import pytest
 
-from slmflow.flow.capillary_cases import oscillating_droplet
+from slmflow.verification.capillary import oscillating_droplet
 
 
 @pytest.mark.slow

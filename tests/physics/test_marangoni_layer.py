@@ -6,7 +6,7 @@ solution u = (τ/μ)(3z²/(4d) − z/2) within 2 % of its surface speed τd/(4μ
 import numpy as np
 import pytest
 
-from slmflow.flow.capillary_cases import marangoni_layer
+from slmflow.verification.capillary import marangoni_layer
 
 #: Issue 3 §3: the profile within 2 % of the lubrication solution.
 PROFILE_TOL = 0.02

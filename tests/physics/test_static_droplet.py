@@ -13,7 +13,7 @@ reached 2.2e-2 m/s in 20 µs)."""
 
 import pytest
 
-from slmflow.flow.capillary_cases import static_droplet
+from slmflow.verification.capillary import static_droplet
 
 #: Guard on the spurious velocity over the full 20 µs [m/s]: 2 × the 1.6e-2 measured (not the issue's 1e-3).
 SPURIOUS_GUARD_M_PER_S = 3e-2

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from slmflow.flow.plic import _alpha_half, _volume_half, mycs_normal, plane_alpha, plane_volume, volume_fraction_of
-from slmflow.flow import vof_cases
+from slmflow.verification import vof as vof_cases
 from slmflow.flow.vof import MAX_SWEEP_COURANT, VOFAdvection
 
 

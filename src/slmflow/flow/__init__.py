@@ -4,4 +4,4 @@ tension (surface_tension.py, curvature.py), Marangoni (marangoni.py), recoil (re
 solve (multigrid.py, projection.py), VOF advection (vof.py, plic.py) and the energy it carries
 (energy_advection.py); melt_flow.py runs it on the melt stage's active region (active_region.py),
 with metal leaving as gas through an absorbing lid (lid.py) or as vapour (vapour.py; both by
-metal_removal.py); verification drivers in vof_cases.py and capillary_cases.py."""
+metal_removal.py). The verification cases that drive it are in slmflow.verification."""

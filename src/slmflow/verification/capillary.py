@@ -1,6 +1,6 @@
 """Capillary verification cases (VALIDATION.md, issue 3 §3), run by the melt-pool FlowSolver: the static
 Ti-6Al-4V droplet and the l = 2 oscillating droplet (surface tension the only force), and the thin-layer
-Marangoni return flow (surface tension and Marangoni stress).
+Marangoni return flow (surface tension and Marangoni stress); each run by driver.march.
 """
 
 from __future__ import annotations
@@ -10,11 +10,12 @@ import time
 
 import numpy as np
 
+from ..flow.curvature import curvature
+from ..flow.plic import volume_fraction_of
+from ..flow.projection import face_mean
+from ..flow.solver import FlowProperties, FlowSolver, FlowState, FlowTerms
 from ..materials import load_material
-from .curvature import curvature
-from .plic import volume_fraction_of
-from .projection import face_mean
-from .solver import FlowProperties, FlowSolver, FlowState, FlowTerms
+from .driver import land_even, march
 
 #: Fraction of the solver's stable step used.
 STEP_SAFETY = 0.5
@@ -28,7 +29,7 @@ STATIC_SUBCELLS = 16
 SUPERHEAT_K = 500.0
 
 
-def _capillary_solver(material: str, h: float, curvature_of=curvature, pressure_tol: float = PRESSURE_TOL,
+def capillary_solver(material: str, h: float, curvature_of=curvature, pressure_tol: float = PRESSURE_TOL,
                       viscosity_Pa_s: float | None = None, marangoni: bool = False):
     """A FlowSolver with momentum advection and surface tension (and Marangoni stress when asked) for a
     fully molten metal of constant viscosity (default: the material's at the liquidus)."""
@@ -66,7 +67,7 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
         missing = curvature(f, h_, kappa)
         kappa[~np.isnan(kappa)] = 2.0 / R
         return missing
-    solver, mat = _capillary_solver(material, h, exact if exact_curvature else curvature)
+    solver, mat = capillary_solver(material, h, exact if exact_curvature else curvature)
     sigma = solver.props.sigma
     N = int(round(box_diameters * D_um / dx_um))
     x = (np.arange(N) + 0.5) * h
@@ -77,19 +78,19 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     T = np.full(f.shape, mat.liquidus_K + SUPERHEAT_K)
     st = FlowState.zeros(f.shape)
     solver.balance_pressure(st, f, T)
-    t, t_end, steps, iters, history, max_div, drift = 0.0, t_end_us * 1e-6, 0, 0, [], 0.0, 0.0
-    t0 = time.perf_counter()
-    while t < t_end * (1 - 1e-12):
-        dt = STEP_SAFETY * solver.stable_dt(st)
-        dt = (t_end - t) / math.ceil((t_end - t) / dt - 1e-9)
+    t_end = t_end_us * 1e-6
+    seen = {"iters": 0, "max_div": 0.0, "drift": 0.0, "history": []}
+
+    def advance(t, dt):
         solver.step(st, f, T, dt)
-        t += dt
-        steps += 1
-        iters += solver.stats["pressure_iterations"]
-        max_div = max(max_div, solver.stats["max_divergence_per_s"])
-        history.append(solver.umax)
-        drift = max(drift, droplet_velocity(f, st.U))
+        seen["iters"] += solver.stats["pressure_iterations"]
+        seen["max_div"] = max(seen["max_div"], solver.stats["max_divergence_per_s"])
+        seen["history"].append(solver.umax)
+        seen["drift"] = max(seen["drift"], droplet_velocity(f, st.U))
+    t0 = time.perf_counter()
+    _, steps = march(t_end, lambda t: land_even(t, t_end, STEP_SAFETY * solver.stable_dt(st)), advance)
     wall = time.perf_counter() - t0
+    iters, max_div, drift, history = seen["iters"], seen["max_div"], seen["drift"], seen["history"]
     X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
     r = r_of(X, Y, Z)
     dp = float(st.p[r < R - 2 * h].mean() - st.p[r > R + 2 * h].mean())
@@ -114,7 +115,7 @@ def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float
     its z-extent, from the first two maxima of the deviation of ⟨z²⟩ − ⟨x²⟩, against Rayleigh/Lamb,
     ω² = l(l − 1)(l + 2) σ/(ρ R³) = 8σ/(ρR³) for a drop in a void."""
     h, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
-    solver, mat = _capillary_solver(material, h, pressure_tol=OSCILLATION_PRESSURE_TOL)
+    solver, mat = capillary_solver(material, h, pressure_tol=OSCILLATION_PRESSURE_TOL)
     rho1, sigma = solver.props.rho1, solver.props.sigma
     N = int(round(box_diameters * D_um / dx_um))
     x = (np.arange(N) + 0.5) * h
@@ -137,14 +138,14 @@ def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float
         m = f.sum()
         cz, cx = (f * Z).sum() / m, (f * X).sum() / m
         return float((f * ((Z - cz) ** 2 - (X - cx) ** 2)).sum() / m)
-    t, ts, ms = 0.0, [0.0], [shape_moment(f)]
-    t0 = time.perf_counter()
-    while t < periods * period:
-        dt = STEP_SAFETY * solver.stable_dt(st)
-        solver.step(st, f, T, dt)
-        t += dt
+    ts, ms = [0.0], [shape_moment(f)]
+
+    def observe(t):
         ts.append(t)
         ms.append(shape_moment(f))
+    t0 = time.perf_counter()
+    march(periods * period, lambda t: STEP_SAFETY * solver.stable_dt(st), lambda t, dt: solver.step(st, f, T, dt),
+          observe)
     ts, ms = np.array(ts), np.array(ms)
     # the moment starts at a maximum (prolate); the next maximum is one period later
     late = ts > 0.5 * period
@@ -177,7 +178,7 @@ def marangoni_layer(depth_um: float = 20.0, grad_T_K_per_m: float = 2e4, viscosi
     from ..analytic import marangoni_lubrication
     d, h = depth_um * 1e-6, depth_um * 1e-6 / LAYER_CELLS
     nz, nx = LAYER_CELLS * (1 + LAYER_GAS_DEPTHS), LAYER_CELLS * LAYER_LENGTH_DEPTHS
-    solver, mat = _capillary_solver(material, h, viscosity_Pa_s=viscosity_Pa_s, marangoni=True)
+    solver, mat = capillary_solver(material, h, viscosity_Pa_s=viscosity_Pa_s, marangoni=True)
     rho1, sigma, dsdT = solver.props.rho1, solver.props.sigma, solver.props.dsigma_dT
     f = np.zeros((nz, 1, nx))                               # (z, y, x) as in the melt stage
     f[:LAYER_CELLS] = 1.0
@@ -190,13 +191,9 @@ def marangoni_layer(depth_um: float = 20.0, grad_T_K_per_m: float = 2e4, viscosi
     t_end = LAYER_SETTLING_TIMES * max(t_visc, t_level)
     st = FlowState.zeros(f.shape)
     solver.balance_pressure(st, f, T)
-    vol0, t, steps = f.sum(), 0.0, 0
+    vol0 = f.sum()
     t0 = time.perf_counter()
-    while t < t_end:
-        dt = STEP_SAFETY * solver.stable_dt(st)
-        solver.step(st, f, T, dt)
-        t += dt
-        steps += 1
+    _, steps = march(t_end, lambda t: STEP_SAFETY * solver.stable_dt(st), lambda t, dt: solver.step(st, f, T, dt))
     u = st.U[2][:LAYER_CELLS, 0, nx // 2]                   # x-velocity on the mid-box faces, metal rows
     z = (np.arange(LAYER_CELLS) + 0.5) * h
     exact = marangoni_lubrication(z, depth=d, stress=tau, viscosity=viscosity_Pa_s)

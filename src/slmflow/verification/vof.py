@@ -15,8 +15,9 @@ import time
 
 import numpy as np
 
-from .plic import volume_fraction_of
-from .vof import MAX_SWEEP_COURANT, VOFAdvection
+from ..flow.plic import volume_fraction_of
+from ..flow.vof import MAX_SWEEP_COURANT, VOFAdvection
+from .driver import land_even, march
 
 #: Sub-samples per direction of a cut cell in the initial fractions (2-D; 3-D uses half, 8³ per cell).
 INIT_SUBSAMPLES = 16
@@ -24,20 +25,19 @@ INIT_SUBSAMPLES = 16
 DT_MAX = 0.1
 
 
-def _steps(T: float, dt_max: float, umax_over, h: float):
-    """Yield (t, Δt) covering [0, T]; umax_over(t0, t1) bounds |u| over the step."""
-    t = 0.0
-    while t < T * (1 - 1e-12):
-        dt = (T - t) / math.ceil((T - t) / dt_max - 1e-9)
+def _next_dt(T: float, dt_max: float, umax_over, h: float):
+    """The step rule: Δt ≤ dt_max and ½ Δx / max|u| over the step (umax_over(t0, t1) bounds |u| on it),
+    split evenly to land on T."""
+    def next_dt(t):
+        dt = land_even(t, T, dt_max)
         while True:
             u = umax_over(t, t + dt)
             new = min(dt, MAX_SWEEP_COURANT * h / u) if u > 0 else dt
-            new = (T - t) / math.ceil((T - t) / new - 1e-9)
+            new = land_even(t, T, new)
             if new >= dt:
-                break
+                return dt
             dt = new
-        yield t, dt
-        t += dt
+    return next_dt
 
 
 def _peak(fun, a: float, b: float, peaks) -> float:
@@ -50,14 +50,17 @@ def _peak(fun, a: float, b: float, peaks) -> float:
 def _run(f, vel, T, dt_max, umax_over, h, shape):
     f0 = f.copy()
     adv = VOFAdvection(shape, (h, h, h))
-    fmin, fmax, n, courant = 1.0, 0.0, 0, 0.0
-    t0 = time.perf_counter()
-    for t, dt in _steps(T, dt_max, umax_over, h):
+    seen = {"fmin": 1.0, "fmax": 0.0, "courant": 0.0}
+
+    def advance(t, dt):
         uvw = vel(t + 0.5 * dt)
-        courant = max(courant, adv.max_sweep_courant(*uvw, dt))
+        seen["courant"] = max(seen["courant"], adv.max_sweep_courant(*uvw, dt))
         adv.step(f, *uvw, dt)
-        fmin, fmax, n = min(fmin, float(f.min())), max(fmax, float(f.max())), n + 1
+        seen["fmin"], seen["fmax"] = min(seen["fmin"], float(f.min())), max(seen["fmax"], float(f.max()))
+    t0 = time.perf_counter()
+    _, n = march(T, _next_dt(T, dt_max, umax_over, h), advance)
     wall = time.perf_counter() - t0
+    fmin, fmax, courant = seen["fmin"], seen["fmax"], seen["courant"]
     dV = h * h * (h if shape[2] > 1 else 1.0)        # a 2-D case is a slab of unit thickness
     return {"E1": float(np.abs(f - f0).sum() * dV),
             "volume_rel_error": float(abs(f.sum() - f0.sum()) / f0.sum()), "alpha_min": fmin, "alpha_max": fmax,
