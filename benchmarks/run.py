@@ -547,7 +547,8 @@ def dem_speed() -> None:
     from slmflow.dem.contact import ContactLaw
     from slmflow.dem.engine import DEM, Particles, stable_dt
     from slmflow.dem.walls import box_planes
-    from slmflow.stages.powder import read_particles, run_pack
+    from slmflow.io.particles import read_particles
+    from slmflow.stages.powder import run_pack
     from slmflow.study import load_study
 
     sc = load_study(ROOT / "config" / "studies" / "demo.yaml").powder

@@ -64,7 +64,7 @@ POWDER_COLUMNS = ["stage", "file", "particles", "layer_packing_fraction", "gas_m
 
 def powder_table(beds: list[str | Path]) -> pd.DataFrame:
     """One row per pack/layer checkpoint (read through the stage's own reader, so bad files exit 2)."""
-    from .stages.powder import read_particles
+    from .io.particles import read_particles
     rows = []
     for f in beds:
         p, ds = read_particles(f)

@@ -16,6 +16,7 @@ from typing import Any, ClassVar, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .constants import STANDARD_GRAVITY
 from .errors import InputError
 
 UM = 1e-6
@@ -122,7 +123,7 @@ class Flow(_Section):
     active_margin_K: float = Field(50.0, ge=0, description="metal within this of the solidus counts as melt for the active region [K]")
     pressure_tol: float = Field(1e-8, gt=0, lt=1, description="relative residual of the pressure solve [-]")
     viscous_tol: float = Field(1e-10, gt=0, lt=1, description="relative residual of the implicit viscous solve, in its preconditioner's norm √(rᵀM⁻¹r / bᵀM⁻¹b) (flow/viscosity.py) [-]")
-    gravity_m_per_s2: float = Field(9.81, ge=0, description="gravity along −z [m/s²]")
+    gravity_m_per_s2: float = Field(STANDARD_GRAVITY, ge=0, description="gravity along −z [m/s²]")
     lid: Literal["wall", "absorbing"] = Field("wall", description="the domain's top: 'wall' = closed (metal thrown up collects "
                                               "under it and marks the pool domain_bound); 'absorbing' = metal reaching the top "
                                               "layer of cells leaves the domain as spatter, its volume and enthalpy booked "

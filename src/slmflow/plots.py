@@ -96,7 +96,7 @@ def powder_bed(bed_nc: str | Path, out: str | Path) -> None:
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle
 
-    from .stages.powder import read_particles
+    from .io.particles import read_particles
     p, ds = read_particles(bed_nc)
     um = 1e6
     d = 2 * p.rad * um

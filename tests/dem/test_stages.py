@@ -8,7 +8,8 @@ import yaml
 from ..conftest import run_cli
 
 from slmflow.config import validate_powder_scene
-from slmflow.stages.powder import read_particles, run_layer, run_pack
+from slmflow.io.particles import read_particles
+from slmflow.stages.powder import run_layer, run_pack
 
 TINY = {"material": "Ti6Al4V", "domain": {"size_um": [240, 160, 400], "substrate_um": 60},
         "pack": {"layer_um": 80, "seed": 4}, "roller": {"layer_um": 80, "speed_m_per_s": 0.3, "standby_length_um": 120}}
@@ -32,7 +33,7 @@ def test_poured_monodisperse_packing_fraction(tmp_path):
         "pack": {"layer_um": 800, "fill_factor": 1.0, "seed": 3}})
     ds = run_pack(sc, tmp_path / "pour.nc", progress=False)
     assert int(ds.attrs["particles_inserted"]) == ds.sizes["particle"]     # nothing struck off
-    from slmflow.stages.powder import layer_packing
+    from slmflow.dem.process import layer_packing
     p, _ = read_particles(tmp_path / "pour.nc")
     top = float((p.pos[:, 2] + p.rad).max())
     phi = layer_packing(p, sc, 50e-6 + d * 1e-6, top - 2 * d * 1e-6)

@@ -37,6 +37,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
 
+from ..constants import GRAVITY_VECTOR
 from .drag import drag_coefficient
 
 #: Lower bound on the void fraction of a gas cell (the centre kernel can crowd a cell; Hill–Koch is
@@ -173,7 +174,7 @@ def _div_1d(n: int, h: float, open_end: bool) -> sp.csr_matrix:
 class GasCoupling:
     """The gas of a powder scene, coupled to a :class:`~slmflow.dem.engine.DEM` (see module docstring)."""
 
-    def __init__(self, gas, lo, hi, cell: float, *, couple_every: int = COUPLE_EVERY, gravity=(0.0, 0.0, -9.81),
+    def __init__(self, gas, lo, hi, cell: float, *, couple_every: int = COUPLE_EVERY, gravity=GRAVITY_VECTOR,
                  inflow_superficial: float | None = None):
         self.rho = gas.density_kg_per_m3
         self.mu = gas.viscosity_Pa_s

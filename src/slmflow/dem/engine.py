@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from ..constants import GRAVITY_VECTOR
 from .contact import ContactLaw, hertz_mindlin, rolling_torque
 from .neighbours import verlet_pairs
 from .walls import NO_ROLLER
@@ -248,7 +249,7 @@ class DEM:
     law: ContactLaw
     planes: np.ndarray                               # (nw, 8), see walls.plane
     dt: float
-    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    gravity: tuple[float, float, float] = GRAVITY_VECTOR
     skin: float = 0.0                                # Verlet skin [m]; default 0.2 r_min
     roller: np.ndarray = field(default_factory=lambda: NO_ROLLER.copy())
     time: float = 0.0

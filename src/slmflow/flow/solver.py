@@ -36,6 +36,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..constants import STANDARD_GRAVITY
 from .curvature import curvature
 from .darcy import DarcyDamping
 from .energy_advection import dissipation, energy_sweep, temperature_of
@@ -53,8 +54,6 @@ from .vof import MAX_SWEEP_COURANT, VOFAdvection
 PRESSURE_TOL = 1e-8
 #: A Courant number this close above a whole multiple of the VOF bound does not add a sub-step (round-off).
 SUBSTEP_SLACK = 1e-12
-#: Standard gravity [m/s²], the default of FlowProperties (the melt stage passes config flow.gravity_m_per_s2).
-STANDARD_GRAVITY = 9.81
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,5 @@
-"""The powder stages: ``pack`` (rain powder on the substrate, settle, strike off at the layer thickness,
-settle again) and ``layer`` (a roller pushes standby powder over whatever lies below, then settle). Both
-write a particle checkpoint (netCDF, ``particle`` dimension) that the next stage reads.
+"""The powder stages: ``pack`` and ``layer`` read their input, run the DEM process (dem/process.py) and
+write a particle checkpoint (io/particles.py) that the next stage reads.
 
 A stage writes only its final file, atomically; a run that fails (bad input, not at rest within the time
 limit, a non-finite state) leaves any earlier checkpoint untouched.
@@ -10,292 +9,44 @@ from __future__ import annotations
 
 import logging
 import math
-import sys
-import time as wallclock
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
-from tqdm import tqdm
 
-from ..config import UM, US, PowderScene
-from ..dem import bed
-from ..dem.engine import DEM, Particles, stable_dt
-from ..dem.walls import NO_ROLLER, Roller, box_planes, plane
-from ..errors import InputError, NumericalError
-from ..io.checkpoint import global_attrs, read_checkpoint, write_checkpoint
-from ..materials import load_material
+from ..config import UM, PowderScene
+from ..dem.process import layer_packing, pack_bed, spread_layer
+from ..errors import InputError
+from ..io.particles import read_particles, write_bed
 
 log = logging.getLogger("slmflow.powder")
 
-#: Slab thickness of the packing-fraction profile, in mean particle diameters.
-PROFILE_SLAB_DIAMETERS = 0.25
-#: Voxel size of the layer packing-fraction count, in smallest particle diameters (≲ d/10 keeps the
-#: voxel error well below 1 %, tested in tests/dem/test_neighbours_psd.py).
-PACKING_VOXEL_DIAMETERS = 0.1
-#: Steps between removals of overflow particles in the layer stage (a cheap O(N) check).
-DRAIN_EVERY = 200
 #: A spread layer packed below this is reported as too thin (spread layers pack at ~0.4–0.55).
 THIN_LAYER_PACKING = 0.2
-PARTICLE_VARS = ("px", "py", "pz", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "particle_id", "fixed")
 
-
-class Run:
-    """A DEM system for one stage plus its bookkeeping (peak kinetic energy, wall time, gas model)."""
-
-    def __init__(self, scene: PowderScene, p: Particles, planes: np.ndarray, progress: bool | None):
-        self.scene = scene
-        self.mat = load_material(scene.material)
-        law = bed.contact_law(scene, self.mat)
-        self.law = law
-        r_min = 0.5 * scene.psd.min_d_um * UM
-        if p.n:
-            r_min = min(r_min, float(p.rad.min()))
-        self.dem = DEM(p, law, planes, dt=stable_dt(law, r_min, p.density, scene.contact.time_step_fraction))
-        self.gas = None
-        if scene.gas.enabled:
-            from ..coupling.unresolved import GasCoupling
-            d = scene.domain
-            self.gas = GasCoupling(self.mat.spec.gas, (0.0, 0.0, d.substrate_um * UM),
-                                   tuple(L * UM for L in d.size_um), scene.gas.cell_um * UM)
-        self.peak_ke = 0.0
-        self.t0 = wallclock.perf_counter()
-        self.show = sys.stderr.isatty() if progress is None else progress
-
-    @property
-    def gas_model(self) -> str:
-        return "hill_koch_unresolved" if self.gas is not None else "none"
-
-    particle_steps = 0
-
-    def step(self, n: int) -> None:
-        d = self.dem
-        self.particle_steps += n * d.p.n
-        for _ in range(n):
-            if self.gas is not None:
-                self.gas.apply(d)
-            d.step()
-            if self.after_step is not None:
-                self.after_step(d)
-
-    after_step = None
-
-    def gas_attrs(self) -> dict:
-        if self.gas is None:
-            return {}
-        g = self.gas
-        return {"gas_cells": int(np.prod(g.n)), "gas_cell_m": float(g.h.max()), "gas_couple_every": g.every,
-                "gas_max_cell_reynolds": g.max_cell_reynolds, "gas_void_floor_hits": g.eps_floor_hits}
-
-    def check_finite(self, what: str) -> None:
-        p = self.dem.p
-        if not (np.isfinite(p.pos).all() and np.isfinite(p.vel).all()):
-            raise NumericalError(f"{what}: non-finite particle position or velocity at step {self.dem.steps} "
-                                 f"(t = {self.dem.time / US:.1f} µs); time step {self.dem.dt:.3g} s too large?")
-
-    def settle(self, what: str) -> None:
-        """Run until static equilibrium (settle section) or fail."""
-        s = self.scene.settle
-        every, nmax = bed.settle_time_steps(self.scene, self.dem.dt)
-        d = self.dem
-        bar = tqdm(total=round(s.max_time_us), unit="µs", disable=not self.show, desc=what,
-                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} µs max [{elapsed}] {postfix}")
-        start = d.steps
-        try:
-            while True:
-                self.step(every)
-                self.check_finite(what)
-                ke = d.kinetic_energy()
-                self.peak_ke = max(self.peak_ke, ke)
-                vmax = d.max_speed()
-                bar.n = round((d.steps - start) * d.dt / US)
-                bar.set_postfix_str(f"KE/peak {ke / self.peak_ke if self.peak_ke else 0:.1e}, v_max {vmax:.2e} m/s")
-                if ke <= s.ke_fraction * self.peak_ke and vmax <= s.max_speed_m_per_s:
-                    break
-                if d.steps - start >= nmax:
-                    raise NumericalError(f"{what}: not at rest after {s.max_time_us:g} µs (KE/peak = "
-                                         f"{ke / self.peak_ke:.2e}, v_max = {vmax:.2e} m/s); raise settle.max_time_us")
-        finally:
-            bar.close()
-        log.info("%s: at rest after %.0f µs (%d steps, %d particles)", what, (d.steps - start) * d.dt / US,
-                 d.steps - start, d.p.n)
-
-    def dataset(self, stage: str, layer_top_m: float, extra: dict) -> xr.Dataset:
-        d, sc = self.dem, self.scene
-        p = d.p
-        sub = sc.domain.substrate_um * UM
-        dz = PROFILE_SLAB_DIAMETERS * sc.psd.mean_diameter_um * UM
-        edges = np.arange(sub, max(layer_top_m, float((p.pos[:, 2] + p.rad).max()) if p.n else sub) + dz, dz)
-        Lx, Ly = (L * UM for L in sc.domain.size_um[:2])
-        prof = bed.slab_profile(p.pos[:, 2].copy(), p.rad, edges) / (Lx * Ly * dz)
-        pv = lambda a, u, ln: xr.DataArray(a, dims=("particle",), attrs={"units": u, "long_name": ln})  # noqa: E731
-        data = {
-            "px": pv(p.pos[:, 0], "m", "particle centre x"), "py": pv(p.pos[:, 1], "m", "particle centre y"),
-            "pz": pv(p.pos[:, 2], "m", "particle centre z"),
-            "vx": pv(p.vel[:, 0], "m s-1", "velocity x"), "vy": pv(p.vel[:, 1], "m s-1", "velocity y"),
-            "vz": pv(p.vel[:, 2], "m s-1", "velocity z"),
-            "wx": pv(p.omg[:, 0], "rad s-1", "angular velocity x"), "wy": pv(p.omg[:, 1], "rad s-1", "angular velocity y"),
-            "wz": pv(p.omg[:, 2], "rad s-1", "angular velocity z"),
-            "radius": pv(p.rad, "m", "particle radius"),
-            "particle_id": pv(p.pid, "1", "particle id (stable across stages)"),
-            "fixed": pv(p.fixed.astype(np.int8), "1", "1 = fixed (solidified track), 0 = free powder"),
-            "packing_fraction": xr.DataArray(prof, dims=("z_bin",), attrs={"units": "1", "long_name": "solid fraction of the slab over the whole box"}),
-        }
-        coords = {"z_bin": xr.DataArray(0.5 * (edges[1:] + edges[:-1]), dims=("z_bin",), attrs={"units": "m", "long_name": "slab centre height", "axis": "Z", "positive": "up"})}
-        ds = xr.Dataset(data, coords=coords)
-        ds.attrs.update(global_attrs(stage, sc.config_json(), d.time, d.steps, wallclock.perf_counter() - self.t0,
-                                     contacts=int(d.contacts), gas_model=self.gas_model, dt_s=d.dt,
-                                     density_kg_per_m3=p.density, substrate_top_m=sub, layer_top_m=layer_top_m,
-                                     young_modulus_used_Pa=self.law.young_Pa, neighbour_rebuilds=d.rebuilds,
-                                     particle_steps=self.particle_steps, **self.gas_attrs(), **extra))
-        return ds
-
-
-def layer_packing(p: Particles, scene: PowderScene, z_lo: float, z_hi: float) -> float:
-    """Solid fraction of the layer [z_lo, z_hi] in a core box one largest diameter away from the side walls."""
-    dmax = scene.psd.max_d_um * UM
-    Lx, Ly = (L * UM for L in scene.domain.size_um[:2])
-    return bed.packing_in_box(p.pos, p.rad, (dmax, dmax, z_lo), (Lx - dmax, Ly - dmax, z_hi),
-                              PACKING_VOXEL_DIAMETERS * scene.psd.min_d_um * UM)
+__all__ = ["run_pack", "run_layer", "read_particles", "layer_packing"]
 
 
 def run_pack(scene: PowderScene, out: str | Path, progress: bool | None = None) -> xr.Dataset:
-    """Stage pack (see module docstring)."""
-    out = Path(out)
-    mat = load_material(scene.material)
-    d = scene.domain
-    Lx, Ly, Lz = (L * UM for L in d.size_um)
-    sub, layer = d.substrate_um * UM, scene.pack.layer_um * UM
-    rng = np.random.default_rng(scene.pack.seed)
-    radii = bed.draw_radii(scene, rng, scene.pack.fill_factor * bed.NOMINAL_PACKING * Lx * Ly * layer)
-    pos = bed.insertion_positions(radii, (0.0, 0.0), (Lx, Ly), sub, rng)
-    p = Particles.create(pos, radii, bed.solid_density(mat))
-    run = Run(scene, p, box_planes((0.0, 0.0, sub), (Lx, Ly, Lz)), progress)
-    log.info("pack: %d particles rained on %.0f × %.0f µm, dt = %.3g s (%s gas)", p.n, Lx / UM, Ly / UM, run.dem.dt, run.gas_model)
-    run.settle("pack: settle")
-    n_before = run.dem.p.n
-    pp = run.dem.p
-    keep = pp.pos[:, 2] + pp.rad <= sub + layer
-    run.dem.set_particles(pp.subset(keep))
-    log.info("pack: struck off at %.0f µm above the substrate: %d of %d particles stay", layer / UM, keep.sum(), n_before)
-    run.settle("pack: settle after strike-off")
-    phi = layer_packing(run.dem.p, scene, sub, sub + layer)
-    ds = run.dataset("pack", sub + layer, {"layer_packing_fraction": phi, "particles_inserted": n_before})
-    write_checkpoint(ds, out)
-    log.info("pack: %d particles, layer packing fraction %.3f → %s", run.dem.p.n, phi, out)
+    """Stage pack: a bed packed on the substrate (dem/process.pack_bed) → `out`."""
+    run, top, extra = pack_bed(scene, progress)
+    ds = write_bed(run, "pack", top, extra, out)
+    log.info("pack: → %s", out)
     return ds
 
 
-def read_particles(path: str | Path) -> tuple[Particles, xr.Dataset]:
-    """Particles of a pack or layer checkpoint (InputError when it is not one)."""
-    ds = read_checkpoint(path, require=PARTICLE_VARS)
-    if ds.attrs["stage"] not in ("pack", "layer", "replace"):
-        raise InputError(f"{path}: stage = {ds.attrs['stage']!r}; expected pack, layer or replace")
-    g = lambda k: ds[k].values.astype(float)  # noqa: E731
-    p = Particles.create(np.stack([g("px"), g("py"), g("pz")], axis=1), g("radius"), float(ds.attrs["density_kg_per_m3"]),
-                         pid=ds["particle_id"].values.astype(np.int64), fixed=ds["fixed"].values.astype(bool),
-                         vel=np.stack([g("vx"), g("vy"), g("vz")], axis=1), omg=np.stack([g("wx"), g("wy"), g("wz")], axis=1))
-    return p, ds
-
-
 def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bool | None = None) -> xr.Dataset:
-    """Stage layer: roller spreading of a new layer over the input bed (see module docstring)."""
-    out = Path(out)
+    """Stage layer: a roller spreads a new layer over the bed of `inp` (dem/process.spread_layer) → `out`."""
     below, src = read_particles(inp)
-    mat = load_material(scene.material)
-    d, rs = scene.domain, scene.roller
-    Lx, Ly, Lz = (L * UM for L in d.size_um)
-    sub = d.substrate_um * UM
-    z_below = float(src.attrs["layer_top_m"])
+    sub = scene.domain.substrate_um * UM
     if not math.isclose(float(src.attrs["substrate_top_m"]), sub, rel_tol=1e-9):
-        raise InputError(f"{inp}: substrate top {float(src.attrs['substrate_top_m']) / UM:g} µm; the scene has domain.substrate_um = {d.substrate_um}")
-    z_gap = z_below + rs.layer_um * UM            # roller's lowest point
-    R = rs.radius_um * UM
-    # standby heap in front of the roller, dose_factor × the new layer's powder, rained from the bed top
-    # up; it starts falling when the roller starts moving (the roller reaches it after |x0| / speed)
-    rng = np.random.default_rng(rs.seed)
-    L_heap = rs.standby_length_um * UM
-    vol = rs.dose_factor * bed.NOMINAL_PACKING * Lx * Ly * rs.layer_um * UM
-    radii = bed.draw_radii(scene, rng, vol)
-    # rained from above the highest particle below (a layer spread up to the working plane can stand a
-    # fraction of a diameter above it; a heap inserted into it would start with overlaps)
-    z_rain = max(z_below, float((below.pos[:, 2] + below.rad).max())) if below.n else z_below
-    pos = bed.insertion_positions(radii, (0.0, 0.0), (L_heap, Ly), z_rain, rng)
-    start_id = int(below.pid.max()) + 1 if below.n else 0
-    heap = Particles.create(pos, radii, below.density if below.n else bed.solid_density(mat),
-                            pid=start_id + np.arange(radii.size))
-    p = Particles.concat(below, heap) if below.n else heap
-    # build area: a container whose wall at x = Lx reaches the roller's lowest point z_gap (the machine's
-    # working plane, as the walls of a build cylinder whose plate was lowered one layer): powder pushed
-    # above it overflows, powder below it stays in the new layer;
-    # feed box: a temporary wall at x = L_heap above the bed holds the standby powder while it settles
-    planes = box_planes((0.0, 0.0, sub), (Lx, Ly, Lz), x_high_top=z_gap)
-    feed_wall = plane((L_heap, 0.0, 0.0), (-1, 0, 0), z_min=z_below + 0.5 * scene.psd.max_d_um * UM)
-    run = Run(scene, p, np.vstack([planes, feed_wall]), progress)
-    removed, escaped = [0], [0]
-
-    def drain(sys_):
-        if sys_.steps % DRAIN_EVERY == 0:
-            # overflow: powder past the container wall at x = Lx leaves; powder thrown above the box
-            # height Lz (off the top of the rolling roller, whose surface moves at up to twice its
-            # speed) leaves too, instead of raining back for tens of milliseconds
-            over = sys_.p.pos[:, 0] > Lx + sys_.p.rad
-            up = sys_.p.pos[:, 2] - sys_.p.rad > Lz
-            gone = over | up
-            if gone.any():
-                removed[0] += int(over.sum())
-                escaped[0] += int((up & ~over).sum())
-                sys_.set_particles(sys_.p.subset(~gone))
-
-    log.info("layer: %d particles below, %d standby; roller R = %.0f µm, gap at %.0f µm, %.3g m/s",
-             below.n, heap.n, R / UM, (z_gap - sub) / UM, rs.speed_m_per_s)
-    run.settle("layer: settle standby powder in the feed box")  # rained partly above Lz: no drain yet
-    run.dem.planes = planes                  # open the feed box
-    run.dem.hist_w = np.ascontiguousarray(run.dem.hist_w[:, list(range(planes.shape[0])) + [-1]])
-    heap_top = float((run.dem.p.pos[:, 2] + run.dem.p.rad).max())
-    h_top = heap_top - z_gap
-    reach = math.sqrt(max(0.0, 2 * R * h_top - h_top ** 2)) if h_top < R else R
-    x0 = -reach - 0.5 * scene.psd.max_d_um * UM   # the roller's front clears the heap at every height
-    roller = Roller(x0, z_gap + R, R, 0.5 * (Ly - rs.length_um * UM), 0.5 * (Ly + rs.length_um * UM),
-                    rs.speed_m_per_s, rs.speed_m_per_s / R if rs.angular_velocity_rad_per_s is None else rs.angular_velocity_rad_per_s)
-    dem = run.dem
-    x_end = Lx + reach
-    n_travel = int(math.ceil((x_end - x0) / (rs.speed_m_per_s * dem.dt)))
-    dem.roller = roller.as_array()
-
-    def move_roller_and_drain(sys_):
-        sys_.roller[0] += rs.speed_m_per_s * sys_.dt
-        drain(sys_)
-
-    run.after_step = move_roller_and_drain
-    every = max(1, n_travel // 100)
-    bar = tqdm(total=n_travel, unit="step", disable=not run.show, desc="layer: roller")
-    done = 0
-    while done < n_travel:
-        k = min(every, n_travel - done)
-        run.step(k)
-        done += k
-        run.check_finite("layer: roller")
-        run.peak_ke = max(run.peak_ke, dem.kinetic_energy())
-        bar.update(k)
-    bar.close()
-    dem.roller = NO_ROLLER.copy()
-    run.after_step = drain
-    run.settle("layer: settle new layer")
-    run.after_step = None
-    gone = dem.p.pos[:, 0] > Lx
-    removed[0] += int(gone.sum())
-    dem.set_particles(dem.p.subset(~gone))
-    phi = layer_packing(dem.p, scene, z_below, z_gap)
-    ds = run.dataset("layer", z_gap, {"layer_packing_fraction": phi, "standby_particles": heap.n,
-                                      "overflow_particles": removed[0], "escaped_top_particles": escaped[0],
-                                      "input_checkpoint": str(inp),
-                                      "layer_bottom_m": z_below})
-    write_checkpoint(ds, out)
+        raise InputError(f"{inp}: substrate top {float(src.attrs['substrate_top_m']) / UM:g} µm; the scene has "
+                         f"domain.substrate_um = {scene.domain.substrate_um}")
+    run, top, extra = spread_layer(scene, below, float(src.attrs["layer_top_m"]), progress)
+    ds = write_bed(run, "layer", top, {**extra, "input_checkpoint": str(inp)}, out)
+    phi = extra["layer_packing_fraction"]
     if phi < THIN_LAYER_PACKING:
         log.warning("layer: new-layer packing fraction %.3f is below %.2f: the roller left too little powder "
                     "(overflow %d, thrown off %d); check roller.dose_factor, standby_length_um and speed",
-                    phi, THIN_LAYER_PACKING, removed[0], escaped[0])
-    log.info("layer: %d particles, new-layer packing fraction %.3f, %d pushed over the end → %s",
-             dem.p.n, phi, removed[0], out)
+                    phi, THIN_LAYER_PACKING, extra["overflow_particles"], extra["escaped_top_particles"])
+    log.info("layer: → %s", out)
     return ds
