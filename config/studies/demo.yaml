@@ -22,12 +22,13 @@ sweep:
   laser.power_W: [150, 200]
   laser.distribution: [gaussian, uniform]
   physics.flow: [false, true]
-# Powder stages (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread layer.
-# Not yet coupled to the melt cases above (that is the powder-melting issue); shown as its own figures/table.
+# The build's powder (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread
+# layer. Its material is the base's; its DEM box is its own. Not yet coupled to the melt cases above (that
+# is the powder-melting issue); shown as its own figures and table.
 powder:
-  material: Ti6Al4V
   domain: {size_um: [400, 200, 800], substrate_um: 80}
   pack: {layer_um: 100, seed: 1}
   roller: {layer_um: 100, speed_m_per_s: 0.2, standby_length_um: 150, seed: 2}
-  gas: {enabled: false}        # see README: the gas changes packing by < ... and costs ...
+  gas: {enabled: false}        # on this bed the gas moved the packing by < 0.02 (within the seed scatter)
+                               # at 3-4x the cost (docs/record.md)
 powder_layers: 1

@@ -31,11 +31,13 @@ class _Section(BaseModel):
 
 
 class Domain(_Section):
-    """The computational box: metal substrate at the bottom, gas above it."""
+    """The box of a build, for every stage: metal substrate (or the DEM's substrate wall) at the bottom, gas
+    above it. The melt stage needs cell_um (its grid); the powder stages (DEM) use size and substrate alone."""
 
-    size_um: tuple[float, float, float] = Field(..., description="box size Lx, Ly, Lz [µm]; x is the scan direction")
-    cell_um: float = Field(..., gt=0, description="uniform cell size Δx [µm]; must divide each side and be ≤ R0/4")
-    substrate_um: float = Field(..., gt=0, description="thickness of the metal plate at the bottom [µm]")
+    size_um: tuple[float, float, float] = Field(..., description="box size Lx, Ly, Lz [µm]; x is the scan and spreading direction")
+    cell_um: float | None = Field(None, gt=0, description="uniform cell size Δx of the melt grid [µm]; must divide each side "
+                                  "and the substrate and be ≤ R0/4; required by the melt stage, unused by pack and layer")
+    substrate_um: float = Field(..., gt=0, description="thickness of the metal plate at the bottom (the substrate top) [µm]")
     powder_layer_um: float = Field(0.0, ge=0, description="powder layer thickness above the plate [µm] (needs physics.powder)")
 
     @model_validator(mode="after")
@@ -43,12 +45,15 @@ class Domain(_Section):
         for axis, L in zip("xyz", self.size_um):
             if L <= 0:
                 raise ValueError(f"size_um[{axis}] = {L}: must be > 0")
-            n = L / self.cell_um
-            if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
-                raise ValueError(f"size_um[{axis}] = {L} is not a whole number of cells of {self.cell_um} µm")
         if self.substrate_um + self.powder_layer_um >= self.size_um[2]:
             raise ValueError(f"substrate_um + powder_layer_um = {self.substrate_um + self.powder_layer_um}: "
                              f"must be < Lz = {self.size_um[2]} (leave gas above the bed)")
+        if self.cell_um is None:
+            return self
+        for axis, L in zip("xyz", self.size_um):
+            n = L / self.cell_um
+            if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
+                raise ValueError(f"size_um[{axis}] = {L} is not a whole number of cells of {self.cell_um} µm")
         nsub = self.substrate_um / self.cell_um
         if abs(nsub - round(nsub)) > 1e-6 * max(1.0, nsub):
             raise ValueError(f"substrate_um = {self.substrate_um} is not a whole number of cells of {self.cell_um} µm")
@@ -168,10 +173,15 @@ class Scene(_Section):
     environment: Environment = Environment()
     flow: Flow = Flow()
     numerics: Numerics
+    powder: "PowderSettings | None" = Field(None, description="the build's powder settings, shared with the pack and "
+                                           "layer stages (a study copies its powder section here); used by the melt "
+                                           "stage with physics.powder")
 
     @model_validator(mode="after")
     def _geometry(self) -> "Scene":
         d, las, sc = self.domain, self.laser, self.scan
+        if d.cell_um is None:
+            raise ValueError("domain.cell_um: required key is missing (the melt grid's cell size)")
         if d.cell_um > las.radius_um / MIN_CELLS_PER_RADIUS * (1 + 1e-9):
             raise ValueError(f"domain.cell_um = {d.cell_um}: must be ≤ laser.radius_um/{MIN_CELLS_PER_RADIUS} = "
                              f"{las.radius_um / MIN_CELLS_PER_RADIUS:g} µm")
@@ -260,22 +270,6 @@ def scene_json_schema() -> dict:
 # ================================================================================================
 # Powder scenes (stages pack and layer): DEM + optional unresolved CFD–DEM gas coupling (paper §2.1)
 # ================================================================================================
-
-class PowderDomain(_Section):
-    """The DEM box (paper Table 4 "DEM domain"): substrate top at z = substrate_um, walls at y = 0, Ly."""
-
-    size_um: tuple[float, float, float] = Field(..., description="DEM box Lx, Ly, Lz [µm]; x is the spreading direction")
-    substrate_um: float = Field(..., gt=0, description="height of the substrate top (the bottom wall) [µm]")
-
-    @model_validator(mode="after")
-    def _sizes(self) -> "PowderDomain":
-        for axis, L in zip("xyz", self.size_um):
-            if L <= 0:
-                raise ValueError(f"size_um[{axis}] = {L}: must be > 0")
-        if self.substrate_um >= self.size_um[2]:
-            raise ValueError(f"substrate_um = {self.substrate_um}: must be < Lz = {self.size_um[2]}")
-        return self
-
 
 class SizeDistribution(_Section):
     """Particle diameters (dem/psd.py). Default: Ti-6Al-4V of the paper's Fig. 1a read as radii 9–28 µm."""
@@ -369,19 +363,23 @@ class SettleSection(_Section):
     check_every_us: float = Field(50.0, gt=0, description="how often the criteria are evaluated and progress shown [µs]")
 
 
-class PowderScene(BaseModel):
-    """A powder scene for the pack and layer stages."""
+class PowderSettings(_Section):
+    """The powder of a build, shared by the pack and layer stages and (with physics.powder) the melt."""
 
-    model_config = ConfigDict(extra="forbid")
-
-    material: str = Field("Ti6Al4V", description="material name (config/materials/<name>.yaml) or path")
-    domain: PowderDomain
     psd: SizeDistribution = Field(default_factory=SizeDistribution)
     contact: ContactSection = Field(default_factory=ContactSection)
     pack: PackSection = Field(default_factory=PackSection)
     roller: RollerSection = Field(default_factory=RollerSection)
     gas: GasSection = Field(default_factory=GasSection)
     settle: SettleSection = Field(default_factory=SettleSection)
+
+
+class PowderScene(PowderSettings):
+    """A powder scene for the pack and layer stages: the build's material and domain (the one Domain type of
+    every stage; cell_um unused) and its powder settings."""
+
+    material: str = Field("Ti6Al4V", description="material name (MATERIALS_DIR/<name>.yaml) or path")
+    domain: Domain
 
     @model_validator(mode="after")
     def _check(self) -> "PowderScene":
@@ -400,8 +398,16 @@ class PowderScene(BaseModel):
                              f"({3 * self.psd.max_d_um:g} µm, paper §2.1)")
         return self
 
+    @property
+    def settings(self) -> PowderSettings:
+        """The powder settings alone (what a melt scene of the same build carries)."""
+        return PowderSettings(**{k: getattr(self, k) for k in PowderSettings.model_fields})
+
     def config_json(self) -> str:
         return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+
+Scene.model_rebuild()
 
 
 def validate_powder_scene(data: dict[str, Any], source: str = "config") -> PowderScene:

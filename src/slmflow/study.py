@@ -38,7 +38,8 @@ class StudySpec(BaseModel):
     description: str = Field("", description="one paragraph for the report")
     base: dict[str, Any] = Field(..., description="the base scene (see config/README.md)")
     sweep: dict[str, list[Any]] = Field(default_factory=dict, description="dotted scene key → list of values")
-    powder: dict[str, Any] | None = Field(None, description="a powder scene (stages pack and layer; see config/README.md)")
+    powder: dict[str, Any] | None = Field(None, description="the build's powder (stages pack and layer, and the cases' "
+                                          "scene.powder): a powder scene whose material and domain default to the base's")
     powder_layers: int = Field(1, ge=0, description="layer stages after pack (each spreads one new layer)")
 
 
@@ -102,10 +103,15 @@ def load_study(path: str | Path) -> Study:
     for k, vals in spec.sweep.items():
         if not vals:
             raise InputError(f"{path}: sweep.{k} = []: each axis needs at least one value")
+    powder = _powder_scene(spec, str(path))
+    if powder is not None and "powder" in spec.base:
+        raise InputError(f"{path}: base.powder and a powder: section: give the build's powder settings once, in powder:")
     cases = []
     for combo in itertools.product(*(spec.sweep[k] for k in keys)):
         overrides = dict(zip(keys, combo))
         tree = copy.deepcopy(spec.base)
+        if powder is not None:             # one build: every case's scene carries the powder of the pack and layers
+            tree["powder"] = powder.settings.model_dump(mode="json")
         for k, v in overrides.items():
             _set_dotted(tree, k, v, str(path))
         label = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "base"
@@ -114,11 +120,22 @@ def load_study(path: str | Path) -> Study:
     ids = [c.id for c in cases]
     if len(set(ids)) != len(ids):
         raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis)")
-    powder = validate_powder_scene(spec.powder, f"{path} [powder]") if spec.powder is not None else None
     study = Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0)
     for name in sorted(study.materials()):     # a material no stage can load makes the study invalid too
         load_material(name)
     return study
+
+
+def _powder_scene(spec: StudySpec, source: str) -> PowderScene | None:
+    """The study's powder scene: its powder: section, with the base scene's material and domain where the
+    section gives none (a study describes one build)."""
+    if spec.powder is None:
+        return None
+    tree = copy.deepcopy(spec.powder)
+    for key in ("material", "domain"):
+        if key not in tree and key in spec.base:
+            tree[key] = copy.deepcopy(spec.base[key])
+    return validate_powder_scene(tree, f"{source} [powder]")
 
 
 def load_powder_any(path: str | Path) -> PowderScene:

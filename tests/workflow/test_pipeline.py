@@ -38,7 +38,7 @@ def test_bad_study_stops_the_pipeline_with_one_line(tmp_path):
     text = (ROOT / "config" / "studies" / "demo.yaml").read_text()
     head, powder = text.split("\npowder:", 1)
     study = tmp_path / "bad.yaml"
-    study.write_text(head + "\npowder:" + powder.replace("material: Ti6Al4V", "material: Unobtanium", 1))
+    study.write_text(head + "\npowder:\n  material: Unobtanium" + powder)
     r = snakemake("-n", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
                   "--config", f"study={study}")
     assert r.returncode == 2, r.stdout + r.stderr
