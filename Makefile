@@ -30,8 +30,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q
 
+# make bench runs every part; make bench PART=h (or PART="h n") runs those parts alone (letters: benchmarks/run.py)
+PART ?=
 bench: $(STAMP)
-	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python benchmarks/run.py
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python benchmarks/run.py $(PART)
 
 clean:
 	rm -rf results/* .snakemake benchmarks/out

@@ -162,7 +162,7 @@ def _leg_bytes(b0, e0, H, sweeps, down: bool) -> int:
     hierarchy H: each red–black colour pass reads e, b and the three conductances and writes e; the residual
     reads e, b, the conductances and writes r; the restriction reads r and writes the coarse b; the
     prolongation reads the coarse e and updates e; the way down zeroes e first."""
-    from slmflow.flow.multigrid import _HIERARCHY as n
+    from slmflow.flow.multigrid import HIERARCHY_ARRAYS as n
     total = 0
     for lv in range(len(H) // n - 1):
         gx, gy, gz, r = H[n * lv], H[n * lv + 1], H[n * lv + 2], H[n * lv + 3]
@@ -500,10 +500,10 @@ def thermal_step_speed() -> None:
     dt = m.stable_dt()
 
     def kernel_step():  # one genuine conduction step (no laser, no losses): the state moves on as in a run
-        c.step(m.h, m.T, dt)
+        c.step(m.enthalpy, m.T, dt)
 
     kernel_step()
-    hs = m.h.copy()
+    hs = m.enthalpy.copy()
     plain_stencil(hs, m.T, c.k, 1e-9, c.inv_dx2)
     # Shared machines drift: the triad, the kernel and the reference are timed in alternating rounds and the
     # best of each is kept, so a quiet moment is seen by all of them.
@@ -853,40 +853,48 @@ def keyhole_pressure() -> None:
           f"{df.seconds.sum() / wall:.0%} of the run")
 
 
-def main() -> None:
+#: The parts of `make bench`, in the order a full run takes them: letter → (title, function of the triad
+#: bandwidth measured at the start, or of nothing).
+PARTS = {
+    "b": ("thermal step on the paper's 180×100×55 grid", lambda bw: thermal_step_speed()),
+    "c": ("DEM speed", lambda bw: dem_speed()),
+    "d": ("powder: gas on/off, spread-layer packing over seeds", lambda bw: powder_gas_and_seeds()),
+    "h": ("flow step on the paper's grid, active region", lambda bw: flow_step_speed(bw)),
+    "i": ("flow only where there is melt: active region against the whole grid", lambda bw: active_region_saving()),
+    "f": ("pressure Poisson solve (MGPCG)", lambda bw: pressure_solve()),
+    "g": ("static droplet, 20 µs", lambda bw: static_droplet_bench()),
+    "e": ("VOF advection: reversed vortex, Zalesak, LeVeque 3-D", lambda bw: vof_advection()),
+    "a": ("speed vs error: Eagar–Tsai grid ladder", lambda bw: speed_vs_error()),
+    "j": ("speed vs error: melt-pool flow grid ladder", lambda bw: flow_grid_ladder()),
+    "k": ("speed vs error: the pressure solve's tolerance", lambda bw: tolerance_ladder("pressure")),
+    "l": ("speed vs error: the implicit viscous solve's tolerance", lambda bw: tolerance_ladder("viscous")),
+    "m": ("hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm", lambda bw: hard_case_solid_viscosity()),
+    "n": ("the pressure solve on a keyhole track", lambda bw: keyhole_pressure()),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
     import numba
+    ap = argparse.ArgumentParser(description="slmflow benchmarks (module docstring lists the parts)")
+    ap.add_argument("parts", nargs="*", metavar="PART",
+                    help=f"parts to run, by letter ({', '.join(sorted(PARTS))}; several allowed, e.g. h n); none = all")
+    args = ap.parse_args(argv)
+    chosen = [p.lower() for p in args.parts] or list(PARTS)
+    unknown = [p for p in chosen if p not in PARTS]
+    if unknown:
+        print(f"bench: error: PART = {' '.join(unknown)}: unknown; allowed: {', '.join(sorted(PARTS))}", file=sys.stderr)
+        return 2
     print(f"numba threads: {numba.get_num_threads()}")
     bw = triad_bandwidth()
     print(f"triad bandwidth: {bw / 1e9:.1f} GB/s")
-    print("(b) thermal step on the paper's 180×100×55 grid")
-    thermal_step_speed()
-    print("(c) DEM speed")
-    dem_speed()
-    print("(d) powder: gas on/off, spread-layer packing over seeds")
-    powder_gas_and_seeds()
-    print("(h) flow step on the paper's grid, active region")
-    flow_step_speed(bw)
-    print("(i) flow only where there is melt: active region against the whole grid")
-    active_region_saving()
-    print("(f) pressure Poisson solve (MGPCG)")
-    pressure_solve()
-    print("(g) static droplet, 20 µs")
-    static_droplet_bench()
-    print("(e) VOF advection: reversed vortex, Zalesak, LeVeque 3-D")
-    vof_advection()
-    print("(a) speed vs error: Eagar–Tsai grid ladder")
-    speed_vs_error()
-    print("(j) speed vs error: melt-pool flow grid ladder")
-    flow_grid_ladder()
-    print("(k) speed vs error: the pressure solve's tolerance")
-    tolerance_ladder("pressure")
-    print("(l) speed vs error: the implicit viscous solve's tolerance")
-    tolerance_ladder("viscous")
-    print("(m) hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm")
-    hard_case_solid_viscosity()
-    print("(n) the pressure solve on a keyhole track")
-    keyhole_pressure()
+    for p in chosen:
+        title, run = PARTS[p]
+        print(f"({p}) {title}")
+        run(bw)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

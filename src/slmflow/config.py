@@ -122,7 +122,7 @@ class Flow(_Section):
 
     darcy_Kc_kg_per_m3_s: float = Field(1e13, gt=0, description="Darcy permeability coefficient K_c (Eq. 8) [kg m⁻³ s⁻¹]; the paper "
                                         "gives none. A solid seeps at ≈ ∇p C_k/K_c under the melt's pressure: measured beside a "
-                                        "Marangoni-driven melt, 1.6e-6 m/s at 1e10, 1.6e-8 at 1e12, 1.8e-9 at 1e13 (issue 3 asks ≤ 1e-8)")
+                                        "Marangoni-driven melt, 1.6e-6 m/s at 1e10, 1.6e-8 at 1e12, 1.8e-9 at 1e13 (tests/physics: a solid must stay below 1e-8 m/s)")
     darcy_Ck: float = Field(1e-3, gt=0, description="C_k of Eq. 8, which keeps the Darcy term finite in solid metal [-]")
     active_band_cells: int = Field(4, ge=1, description="cells added on every side of the bounding box of the melt to form the active region")
     active_margin_K: float = Field(50.0, ge=0, description="metal within this of the solidus counts as melt for the active region [K]")

@@ -92,7 +92,7 @@ def _gauss_columns(xf, yf, X, Y, R, power, i0, i1, j0, j1, out):
 def _tophat_columns(xf, yf, dx, X, Y, R, power, nsub, i0, i1, j0, j1, out):
     """Uniform disc of radius R: sub-cell counts, normalised by the disc's count on the same lattice
     (also the part outside the domain), so the columns sum to `power` whenever the disc is inside."""
-    h = dx / nsub
+    hv = dx / nsub
     R2 = R * R
     # the disc's full count on the lattice of the domain's sub-cells, extended beyond the domain
     ia = int(math.floor((X - R - xf[0]) / dx)) - 1
@@ -104,9 +104,9 @@ def _tophat_columns(xf, yf, dx, X, Y, R, power, nsub, i0, i1, j0, j1, out):
         for I in range(ia, ib):
             c = 0
             for b in range(nsub):
-                yy = yf[0] + J * dx + (b + 0.5) * h - Y
+                yy = yf[0] + J * dx + (b + 0.5) * hv - Y
                 for a in range(nsub):
-                    xx = xf[0] + I * dx + (a + 0.5) * h - X
+                    xx = xf[0] + I * dx + (a + 0.5) * hv - X
                     if xx * xx + yy * yy <= R2:
                         c += 1
             total += c
@@ -142,7 +142,7 @@ def _gamma(T, g1, g2, cw, mid):
 
 
 @njit(cache=True, parallel=True)
-def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tlv):
+def _beer_lambert(colP, i0, i1, j0, j1, a, T, hv, dt, inv_vol, dz, g1, g2, Tl, Tlv):
     """Absorb each column's power down the column (Eq. 12–13) straight into the enthalpy h.
 
     Returns the power deposited [W] (the columns' total, unless a column holds no metal at all). Rows of
@@ -183,14 +183,14 @@ def _beer_lambert(colP, i0, i1, j0, j1, a, T, h, dt, inv_vol, dz, g1, g2, Tl, Tl
                 tau[c] += dtau[k, c]
                 e_bot = math.exp(-tau[c])
                 q = norm[c] * (e_top[c] - e_bot)
-                h[k, j, i0 + c] += dt * q * inv_vol
+                hv[k, j, i0 + c] += dt * q * inv_vol
                 row_power[jj] += q
                 e_top[c] = e_bot
     return row_power.sum()
 
 
 @njit(cache=True)
-def _surface(colP, i0, i1, j0, j1, a, h, dt, inv_vol):
+def _surface(colP, i0, i1, j0, j1, a, hv, dt, inv_vol):
     """All of a column's power into its top cell with α' ≥ ½ (a surface flux in finite volumes)."""
     nz = a.shape[0]
     deposited = 0.0
@@ -201,7 +201,7 @@ def _surface(colP, i0, i1, j0, j1, a, h, dt, inv_vol):
                 continue
             for k in range(nz - 1, -1, -1):
                 if a[k, j, i] >= 0.5:
-                    h[k, j, i] += dt * P * inv_vol
+                    hv[k, j, i] += dt * P * inv_vol
                     deposited += P
                     break
     return deposited
@@ -249,12 +249,12 @@ class LaserSource:
                                   TOPHAT_SUBSAMPLES, *w, self.col)
         return self.col, w, tot
 
-    def deposit(self, t: float, dt: float, alpha: np.ndarray, T: np.ndarray, h: np.ndarray) -> float:
+    def deposit(self, t: float, dt: float, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray) -> float:
         """Add S1·dt to the enthalpy h [J/m³]; returns the power absorbed by the grid [W]."""
         col, w, tot = self.column_power(t)
         if tot == 0.0:
             return 0.0
         inv_vol = 1.0 / self.grid.cell_volume
         if self.surface:
-            return _surface(col, *w, alpha, h, dt, inv_vol)
-        return _beer_lambert(col, *w, alpha, T, h, dt, inv_vol, self.grid.dx, self.g1, self.g2, self.Tl, self.Tlv)
+            return _surface(col, *w, alpha, hv, dt, inv_vol)
+        return _beer_lambert(col, *w, alpha, T, hv, dt, inv_vol, self.grid.dx, self.g1, self.g2, self.Tl, self.Tlv)

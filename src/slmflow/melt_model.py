@@ -88,7 +88,7 @@ class MeltModel:
 
     # --- the state, by name -------------------------------------------------------------------
     T = property(lambda self: self.state.T)
-    h = property(lambda self: self.state.enthalpy)
+    enthalpy = property(lambda self: self.state.enthalpy)
     alpha = property(lambda self: self.state.alpha)
     eps_p = property(lambda self: self.state.eps_p)
     tally = property(lambda self: self.state.tally)

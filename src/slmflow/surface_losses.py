@@ -23,7 +23,7 @@ from numba import njit, prange
 
 from .config import Scene
 from .materials import R_GAS, SIGMA_SB, Material, PropertyTables
-from .thermal import _lerp
+from .thermal import lerp
 
 
 @njit(cache=True, parallel=True)
@@ -55,13 +55,13 @@ def interface_density(alpha: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndar
 
 @njit(cache=True)
 def _weight(ak, Ti, c1, c2, T0, inv_dT):
-    c1i = _lerp(c1, Ti, T0, inv_dT)
+    c1i = lerp(c1, Ti, T0, inv_dT)
     return 2.0 * (ak * c1i + (1.0 - ak) * c2) / (c1i + c2)
 
 
 @njit(cache=True)
-def convection_loss(idx, grad, a, T, h, dt, hc, Tref, c1, c2, T0, inv_dT, vol):
-    hf, af, Tf = h.ravel(), a.ravel(), T.ravel()
+def convection_loss(idx, grad, a, T, hv, dt, hc, Tref, c1, c2, T0, inv_dT, vol):
+    hf, af, Tf = hv.ravel(), a.ravel(), T.ravel()
     P = 0.0
     for n in range(idx.size):
         c = idx[n]
@@ -72,8 +72,8 @@ def convection_loss(idx, grad, a, T, h, dt, hc, Tref, c1, c2, T0, inv_dT, vol):
 
 
 @njit(cache=True)
-def radiation_loss(idx, grad, a, T, h, dt, eps_sb, Tref, c1, c2, T0, inv_dT, vol):
-    hf, af, Tf = h.ravel(), a.ravel(), T.ravel()
+def radiation_loss(idx, grad, a, T, hv, dt, eps_sb, Tref, c1, c2, T0, inv_dT, vol):
+    hf, af, Tf = hv.ravel(), a.ravel(), T.ravel()
     P = 0.0
     Tr4 = Tref ** 4
     for n in range(idx.size):
@@ -85,8 +85,8 @@ def radiation_loss(idx, grad, a, T, h, dt, eps_sb, Tref, c1, c2, T0, inv_dT, vol
 
 
 @njit(cache=True)
-def evaporation_loss(idx, grad, a, T, h, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_dT, vol):
-    hf, af, Tf = h.ravel(), a.ravel(), T.ravel()
+def evaporation_loss(idx, grad, a, T, hv, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_dT, vol):
+    hf, af, Tf = hv.ravel(), a.ravel(), T.ravel()
     P = 0.0
     for n in range(idx.size):
         c = idx[n]
@@ -127,6 +127,6 @@ class SurfaceLosses:
     def names(self) -> list[str]:
         return [n for n, _, _ in self.terms]
 
-    def apply(self, T: np.ndarray, h: np.ndarray, dt: float) -> dict[str, float]:
+    def apply(self, T: np.ndarray, hv: np.ndarray, dt: float) -> dict[str, float]:
         """Remove dt × each active loss from h; returns the power of each term [W]."""
-        return {name: kern(self.idx, self.grad, self.alpha, T, h, dt, *args) for name, kern, args in self.terms}
+        return {name: kern(self.idx, self.grad, self.alpha, T, hv, dt, *args) for name, kern, args in self.terms}

@@ -37,7 +37,7 @@ from .materials import PropertyTables
 
 
 @njit(cache=True, inline="always")
-def _lerp(table, T, T0, inv_dT):
+def lerp(table, T, T0, inv_dT):
     x = (T - T0) * inv_dT
     i = int(x)
     if i < 0:
@@ -56,7 +56,7 @@ def cell_conductivity(T, a, k1, k2, T0, inv_dT, k):
         for y in range(ny):
             for x in range(nx):
                 ak = a[z, y, x]
-                k[z, y, x] = ak * _lerp(k1, T[z, y, x], T0, inv_dT) + (1.0 - ak) * k2
+                k[z, y, x] = ak * lerp(k1, T[z, y, x], T0, inv_dT) + (1.0 - ak) * k2
 
 
 @njit(cache=True, inline="always")
@@ -88,7 +88,7 @@ def stability_rate(T, a, k, c1, c2, T0, inv_dT, inv_dx2):
                 if z < nz - 1:
                     s += _face(ki, k[z + 1, y, x])
                 ak = a[z, y, x]
-                ci = ak * _lerp(c1, T[z, y, x], T0, inv_dT) + (1.0 - ak) * c2
+                ci = ak * lerp(c1, T[z, y, x], T0, inv_dT) + (1.0 - ak) * c2
                 rmax = max(rmax, s * inv_dx2 / ci)
     return rmax
 
@@ -153,7 +153,7 @@ def _read_brackets(idx, ta, tb, al, au, bl, bu):
 
 
 @njit(parallel=True, **_KERNEL)
-def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
+def conduct_update(hv, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
     """One explicit conduction step of Eq. 11 on enthalpy, all in place: h += Δt·(Σ fluxes), then
     T = T(h) and k = k(T) overwrite the old fields.
 
@@ -180,7 +180,7 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
     range) take the table walk (invert_enthalpy). Rows with no metal (pure gas: h = c2 (T − T0), constant
     k2) need no table. Conductivities are positive (materials.py), so the harmonic mean needs no zero guard.
     """
-    nz, ny, nx = h.shape
+    nz, ny, nx = hv.shape
     inv_dT = 1.0 / dT
     n = h1.size
     T_top = T0 + dT * (n - 1)
@@ -234,7 +234,7 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
                 Ty[:] = 0.0
             for y in range(y0, y1):
                 wyp = 1.0 if y < ny - 1 else 0.0
-                Tr, kr, hr, ar = T[z, y], k[z, y], h[z, y], a[z, y]
+                Tr, kr, hr, ar = T[z, y], k[z, y], hv[z, y], a[z, y]
                 if y == y1 - 1 and y1 < ny:
                     Typ, kyp = edge_T[blk, 1, z], edge_k[blk, 1, z]
                 else:
@@ -327,7 +327,7 @@ def conduct_update(h, T, k, a, dt, inv_dx2, h1, c1, k1, c2, k2, T0, dT, blocks):
 
 
 @njit(cache=True, parallel=True)
-def enthalpy_of(T, a, h1, c2, T0, dT, h):
+def enthalpy_of(T, a, h1, c2, T0, dT, hv):
     """h(T, α') into the preallocated h (same piecewise-linear table the inversion uses)."""
     nz, ny, nx = T.shape
     inv_dT = 1.0 / dT
@@ -336,7 +336,7 @@ def enthalpy_of(T, a, h1, c2, T0, dT, h):
             for x in range(nx):
                 ak = a[z, y, x]
                 Ti = T[z, y, x]
-                h[z, y, x] = ak * _lerp(h1, Ti, T0, inv_dT) + (1.0 - ak) * c2 * (Ti - T0)
+                hv[z, y, x] = ak * lerp(h1, Ti, T0, inv_dT) + (1.0 - ak) * c2 * (Ti - T0)
 
 
 class Conduction:
@@ -351,10 +351,10 @@ class Conduction:
 
     def enthalpy(self, T: np.ndarray) -> np.ndarray:
         """h(T, α') [J/m³] from the same table the inversion uses."""
-        h = np.empty_like(T)
+        hv = np.empty_like(T)
         tb = self.tb
-        enthalpy_of(T, self.alpha, tb.h1, tb.rho_c2, tb.T0, tb.dT, h)
-        return h
+        enthalpy_of(T, self.alpha, tb.h1, tb.rho_c2, tb.T0, tb.dT, hv)
+        return hv
 
     def prepare(self, T: np.ndarray, rate: float | None = None) -> None:
         """Conductivities of T; the stability rate from T unless given (a restart passes the stored one)."""
@@ -368,11 +368,11 @@ class Conduction:
         """This term's stable time step [s] (before the cfl factor)."""
         return 1.0 / self.rate if self.rate > 0 else math.inf
 
-    def step(self, h: np.ndarray, T: np.ndarray, dt: float) -> int:
+    def step(self, hv: np.ndarray, T: np.ndarray, dt: float) -> int:
         """Advance h, T and the conductivities in place by dt; returns the number of cells off the property
         table (they keep their old T)."""
         tb = self.tb
-        rate, bad = conduct_update(h, T, self.k, self.alpha, dt, self.inv_dx2, tb.h1, tb.c1, tb.k1,
+        rate, bad = conduct_update(hv, T, self.k, self.alpha, dt, self.inv_dx2, tb.h1, tb.c1, tb.k1,
                                    tb.rho_c2, tb.k2, tb.T0, tb.dT, get_num_threads())
         self.rate = rate
         return int(bad)

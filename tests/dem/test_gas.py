@@ -42,7 +42,7 @@ def test_settling_sphere_terminal_velocity():
         gas.apply(dem)
         dem.step()
     # slip velocity against the gas at the particle (the drag law's input)
-    uf = 0.5 * (gas.uz[:-1] + gas.uz[1:])[tuple(np.array(p.pos[0] // gas.h, int)[::-1])]
+    uf = 0.5 * (gas.uz[:-1] + gas.uz[1:])[tuple(np.array(p.pos[0] // gas.dx, int)[::-1])]
     slip = -(p.vel[0, 2] - uf)
     mu, rf = GAS.viscosity_Pa_s, GAS.density_kg_per_m3
     weight = (RHO_P - rf) * math.pi / 6 * d ** 3 * G

@@ -64,7 +64,7 @@ def test_absorbing_lid_books_the_spatter_it_takes(flow_scene):
     blob = (slice(nz - 2, nz), slice(ny // 2 - 2, ny // 2 + 2), slice(nx // 2 - 2, nx // 2 + 2))
     model.alpha[blob] = 1.0
     model.T[blob] = model.material.spec.liquidus_K + 200.0
-    model.h[:] = model.conduction.enthalpy(model.T)
+    model.enthalpy[:] = model.conduction.enthalpy(model.T)
     model.state_changed()
     vol0, E0 = model.alpha.sum() * model.grid.cell_volume, model.stored_energy()
     taken = model.alpha[-1].sum() * model.grid.cell_volume
@@ -93,7 +93,7 @@ def test_metal_above_the_vapour_limit_leaves_with_its_volume_and_enthalpy_booked
     cell = (top + 3, ny // 2, nx // 2)
     model.alpha[cell] = 0.05
     model.T[cell] = 12000.0
-    model.h[:] = model.conduction.enthalpy(model.T)
+    model.enthalpy[:] = model.conduction.enthalpy(model.T)
     model.state_changed()
     vol0, E0 = model.alpha.sum() * model.grid.cell_volume, model.stored_energy()
     model.step(model.stable_dt())

@@ -1,6 +1,7 @@
 """Config validation: one clear line naming key, value and what is allowed; CLI exit code 2."""
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -120,3 +121,44 @@ def test_studies_expand_with_stable_ids():
 def test_case_id_ignores_float_formatting():
     from slmflow.study import case_id
     assert case_id({"laser.power_W": 200}) == case_id({"laser.power_W": 200.0})
+
+
+def test_a_study_describes_one_build(tmp_path):
+    """The powder: section takes the base's material and domain where it gives none, and every case's scene
+    carries the build's powder settings; the domain is one type for every stage (cell_um unused by the DEM)."""
+    base = {"material": "SS316L", "domain": {"size_um": [400, 200, 600], "cell_um": 10, "substrate_um": 80},
+            "laser": {"power_W": 100, "radius_um": 40, "speed_m_per_s": 1.0},
+            "scan": {"start_um": [60, 100], "length_um": 200}, "numerics": {"t_end_us": 50, "checkpoint_every_us": 50}}
+    f = tmp_path / "build.yaml"
+    f.write_text(yaml.safe_dump({"name": "build", "base": base, "sweep": {"laser.power_W": [100, 150]},
+                                 "powder": {"pack": {"layer_um": 60, "seed": 7}}}))
+    st = load_study(f)
+    assert st.powder.material == "SS316L" and st.powder.domain.size_um == (400.0, 200.0, 600.0)
+    assert type(st.powder.domain) is type(st.cases[0].scene.domain)
+    for c in st.cases:
+        assert c.scene.powder is not None and c.scene.powder.pack.seed == 7
+        assert c.scene.powder == st.powder.settings
+    # giving the powder twice is refused with one line
+    f.write_text(yaml.safe_dump({"name": "build", "base": {**base, "powder": {}}, "powder": {}}))
+    with pytest.raises(InputError, match="give the build's powder settings once"):
+        load_study(f)
+
+
+def test_melt_scene_needs_a_cell_size(small_scene_dict):
+    del small_scene_dict["domain"]["cell_um"]
+    with pytest.raises(InputError, match="domain.cell_um: required"):
+        validate_scene(small_scene_dict)
+
+
+def test_materials_are_package_data():
+    """The named materials sit inside the package and are listed as package data, so a non-editable install
+    finds them (they were looked up relative to the source tree)."""
+    import tomllib
+
+    import slmflow
+    from slmflow.materials import MATERIALS_DIR
+    pkg = Path(slmflow.__file__).resolve().parent
+    assert MATERIALS_DIR.resolve().is_relative_to(pkg) and sorted(MATERIALS_DIR.glob("*.yaml"))
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["slmflow"]
+    assert "data/materials/*.yaml" in data
+    assert (ROOT / "config" / "materials").resolve() == MATERIALS_DIR.resolve()

@@ -48,12 +48,12 @@ COUPLE_EVERY = 50
 
 
 @njit(cache=True)
-def _cic(pos, lo, h, n, cells, w):
+def _cic(pos, lo, dx, n, cells, w):
     """Cloud-in-cell weights of each particle on the 8 nearest cell centres (folded at the walls)."""
     for i in range(pos.shape[0]):
         outside = False
         for a in range(3):
-            if pos[i, a] < lo[a] or pos[i, a] > lo[a] + n[a] * h[a]:
+            if pos[i, a] < lo[a] or pos[i, a] > lo[a] + n[a] * dx[a]:
                 outside = True
         if outside:  # above (or beside) the gas box: the particle neither feels nor displaces gas
             for k in range(8):
@@ -63,7 +63,7 @@ def _cic(pos, lo, h, n, cells, w):
         idx = np.empty((3, 2), np.int64)
         wt = np.empty((3, 2))
         for a in range(3):
-            sa = (pos[i, a] - lo[a]) / h[a] - 0.5
+            sa = (pos[i, a] - lo[a]) / dx[a] - 0.5
             i0 = int(np.floor(sa))
             t = sa - i0
             j0 = min(max(i0, 0), n[a] - 1)
@@ -92,7 +92,7 @@ def _void(rad, cells, w, vol_cell, eps):
 
 
 @njit(cache=True)
-def _particle_forces(pos, vel, rad, cells, w, eps, ux, uy, uz, lo, h, n, nu, rho, g, ext, coef):
+def _particle_forces(pos, vel, rad, cells, w, eps, ux, uy, uz, lo, dx, n, nu, rho, g, ext, coef):
     """Drag (Hill–Koch) + buoyancy on each particle into ext; coef[i] = V_p β/ε [kg/s]. The particle sees
     the CIC-interpolated ε and the gas velocity interpolated linearly from the faces of its cell."""
     nx, ny, nz = n[0], n[1], n[2]
@@ -108,12 +108,12 @@ def _particle_forces(pos, vel, rad, cells, w, eps, ux, uy, uz, lo, h, n, nu, rho
             ext[i, 1] = 0.0
             ext[i, 2] = 0.0
             continue
-        ix = min(max(int((pos[i, 0] - lo[0]) / h[0]), 0), nx - 1)
-        iy = min(max(int((pos[i, 1] - lo[1]) / h[1]), 0), ny - 1)
-        iz = min(max(int((pos[i, 2] - lo[2]) / h[2]), 0), nz - 1)
-        tx = min(max((pos[i, 0] - lo[0]) / h[0] - ix, 0.0), 1.0)
-        ty = min(max((pos[i, 1] - lo[1]) / h[1] - iy, 0.0), 1.0)
-        tz = min(max((pos[i, 2] - lo[2]) / h[2] - iz, 0.0), 1.0)
+        ix = min(max(int((pos[i, 0] - lo[0]) / dx[0]), 0), nx - 1)
+        iy = min(max(int((pos[i, 1] - lo[1]) / dx[1]), 0), ny - 1)
+        iz = min(max(int((pos[i, 2] - lo[2]) / dx[2]), 0), nz - 1)
+        tx = min(max((pos[i, 0] - lo[0]) / dx[0] - ix, 0.0), 1.0)
+        ty = min(max((pos[i, 1] - lo[1]) / dx[1] - iy, 0.0), 1.0)
+        tz = min(max((pos[i, 2] - lo[2]) / dx[2] - iz, 0.0), 1.0)
         uf0 = (1 - tx) * ux[iz, iy, ix] + tx * ux[iz, iy, ix + 1]
         uf1 = (1 - ty) * uy[iz, iy, ix] + ty * uy[iz, iy + 1, ix]
         uf2 = (1 - tz) * uz[iz, iy, ix] + tz * uz[iz + 1, iy, ix]
@@ -129,45 +129,45 @@ def _particle_forces(pos, vel, rad, cells, w, eps, ux, uy, uz, lo, h, n, nu, rho
         ext[i, 2] = C * r2 + vb * g[2]
 
 
-def _d2_nodes(m: int, h: float, open_end: bool) -> sp.csr_matrix:
+def _d2_nodes(m: int, dx: float, open_end: bool) -> sp.csr_matrix:
     """Second difference on m face nodes, Dirichlet (known) values beyond both ends; with open_end the
     last node is a boundary face with zero gradient beyond it."""
     main = -2.0 * np.ones(m)
     if open_end and m:
         main[-1] = -1.0
-    return sp.diags([np.ones(m - 1), main, np.ones(m - 1)], [-1, 0, 1], shape=(m, m)) / h ** 2 if m else sp.csr_matrix((0, 0))
+    return sp.diags([np.ones(m - 1), main, np.ones(m - 1)], [-1, 0, 1], shape=(m, m)) / dx ** 2 if m else sp.csr_matrix((0, 0))
 
 
-def _d2_cells(n: int, h: float, open_end: bool) -> sp.csr_matrix:
+def _d2_cells(n: int, dx: float, open_end: bool) -> sp.csr_matrix:
     """Second difference of a cell-centred tangential velocity with no-slip walls (ghost = −u); an open
     end has zero gradient."""
     main = -2.0 * np.ones(n)
     main[0] -= 1.0
     main[-1] += 1.0 if open_end else -1.0
-    return sp.diags([np.ones(n - 1), main, np.ones(n - 1)], [-1, 0, 1], shape=(n, n)) / h ** 2
+    return sp.diags([np.ones(n - 1), main, np.ones(n - 1)], [-1, 0, 1], shape=(n, n)) / dx ** 2
 
 
-def _grad_1d(n: int, h: float, open_end: bool) -> sp.csr_matrix:
-    """Cells → interior faces (and the open top face): (p_{i+1} − p_i)/h; open face (0 − p_top)/(h/2)."""
+def _grad_1d(n: int, dx: float, open_end: bool) -> sp.csr_matrix:
+    """Cells → interior faces (and the open top face): (p_{i+1} − p_i)/dx; open face (0 − p_top)/(dx/2)."""
     m = n - 1 + (1 if open_end else 0)
     G = sp.lil_matrix((m, n))
     for f in range(n - 1):
-        G[f, f] = -1.0 / h
-        G[f, f + 1] = 1.0 / h
+        G[f, f] = -1.0 / dx
+        G[f, f + 1] = 1.0 / dx
     if open_end:
-        G[n - 1, n - 1] = -2.0 / h
+        G[n - 1, n - 1] = -2.0 / dx
     return G.tocsr()
 
 
-def _div_1d(n: int, h: float, open_end: bool) -> sp.csr_matrix:
-    """Interior (and open top) faces → cells: (f_{i+1/2} − f_{i−1/2})/h (known boundary faces excluded)."""
+def _div_1d(n: int, dx: float, open_end: bool) -> sp.csr_matrix:
+    """Interior (and open top) faces → cells: (f_{i+1/2} − f_{i−1/2})/dx (known boundary faces excluded)."""
     m = n - 1 + (1 if open_end else 0)
     D = sp.lil_matrix((n, m))
     for f in range(n - 1):
-        D[f, f] += 1.0 / h
-        D[f + 1, f] -= 1.0 / h
+        D[f, f] += 1.0 / dx
+        D[f + 1, f] -= 1.0 / dx
     if open_end:
-        D[n - 1, n - 1] += 1.0 / h
+        D[n - 1, n - 1] += 1.0 / dx
     return D.tocsr()
 
 
@@ -182,8 +182,8 @@ class GasCoupling:
         self.lo = np.asarray(lo, float)
         L = np.asarray(hi, float) - self.lo
         self.n = np.maximum(1, np.floor(L / cell + 1e-9)).astype(np.int64)
-        self.h = L / self.n
-        self.vol = float(np.prod(self.h))
+        self.dx = L / self.n
+        self.vol = float(np.prod(self.dx))
         self.g = np.asarray(gravity, float)
         self.every = int(couple_every)
         self.open_top = inflow_superficial is not None
@@ -204,7 +204,7 @@ class GasCoupling:
     # -- operators -----------------------------------------------------------------------------
     def _build_operators(self):
         nx, ny, nz = (int(v) for v in self.n)
-        hx, hy, hz = self.h
+        hx, hy, hz = self.dx
         I = lambda k: sp.identity(k, format="csr")  # noqa: E731
         top = self.open_top
 
@@ -257,7 +257,7 @@ class GasCoupling:
     def _cic_weights(self, pos):
         cells = np.empty((pos.shape[0], 8), np.int64)
         w = np.empty((pos.shape[0], 8))
-        _cic(pos, self.lo, self.h, self.n, cells, w)
+        _cic(pos, self.lo, self.dx, self.n, cells, w)
         return cells, w
 
     def _weights(self, pos, rad, count_floor: bool = True):
@@ -275,7 +275,7 @@ class GasCoupling:
         if ext.shape[0] != rad.size:
             raise ValueError("external-force array does not match the particles")
         cells, w = self._cic_weights(pos)        # weights follow the particles; ε is the gas step's
-        _particle_forces(pos, vel, rad, cells, w, self._eps_flat, self.ux, self.uy, self.uz, self.lo, self.h,
+        _particle_forces(pos, vel, rad, cells, w, self._eps_flat, self.ux, self.uy, self.uz, self.lo, self.dx,
                          self.n, self.nu, self.rho, self.g, ext, np.empty(rad.size))
 
     def _eps_before(self, pos, rad, pid):
@@ -292,7 +292,7 @@ class GasCoupling:
             if hit:
                 found = ppid[order][loc] == pid
                 cand = ppos[order][loc]
-                inside = lambda q: np.all((q >= self.lo) & (q <= self.lo + self.n * self.h), axis=1)  # noqa: E731
+                inside = lambda q: np.all((q >= self.lo) & (q <= self.lo + self.n * self.dx), axis=1)  # noqa: E731
                 use = found & inside(cand) & inside(pos)
                 old_pos[use] = cand[use]
         _, _, e = self._weights(old_pos, rad, count_floor=False)
@@ -311,7 +311,7 @@ class GasCoupling:
         N = eps.size
         ext = np.zeros((rad.size, 3))
         coef = np.zeros(rad.size)
-        _particle_forces(pos, vel, rad, cells, w, eps, self.ux, self.uy, self.uz, self.lo, self.h, self.n,
+        _particle_forces(pos, vel, rad, cells, w, eps, self.ux, self.uy, self.uz, self.lo, self.dx, self.n,
                          self.nu, self.rho, self.g, ext, coef)
         cw = (w * coef[:, None]).ravel()
         K = np.bincount(cells.ravel(), weights=cw, minlength=N) / self.vol                 # [kg/m³/s]
@@ -322,7 +322,7 @@ class GasCoupling:
         ustar, coefD, epsf = [None] * 3, [None] * 3, [None] * 3
         rhs_div = (eps - eps_old) / dt
         if self.open_top:  # known superficial inflow through the bottom faces
-            rhs_div = rhs_div - self.U_in / self.h[2] * (np.arange(N) < self.n[0] * self.n[1])
+            rhs_div = rhs_div - self.U_in / self.dx[2] * (np.arange(N) < self.n[0] * self.n[1])
         for a in range(3):
             if Ls[a] is None:
                 continue
@@ -336,7 +336,7 @@ class GasCoupling:
                 # bottom faces carry the inflow w_b = U/ε_b: their value enters the first interior row
                 wb = self.U_in / eps[: self.n[0] * self.n[1]]
                 first = np.zeros_like(b)
-                first[: self.n[0] * self.n[1]] = wb / self.h[2] ** 2
+                first[: self.n[0] * self.n[1]] = wb / self.dx[2] ** 2
                 b = b + ef * mu * first
             ustar[a] = spla.spsolve(M.tocsc(), b)
             coefD[a] = dt / (ef * rho + Kf * dt)
@@ -364,9 +364,9 @@ class GasCoupling:
             self.uz[0] = (self.U_in / eps[: self.n[0] * self.n[1]]).reshape(self.shape[1:])
         self.p = (p + phi).reshape(self.shape)
         umax = max(float(np.abs(u).max()) for u in (self.ux, self.uy, self.uz))
-        self.max_cell_reynolds = max(self.max_cell_reynolds, umax * float(self.h.max()) / self.nu)
+        self.max_cell_reynolds = max(self.max_cell_reynolds, umax * float(self.dx.max()) / self.nu)
 
     def pressure_drop(self) -> float:
         """p' at the bottom cell layer minus the top cell layer [Pa] (mean over x, y), per unit height [Pa/m]."""
         p = self.p
-        return float((p[0].mean() - p[-1].mean()) / (self.h[2] * (self.n[2] - 1)))
+        return float((p[0].mean() - p[-1].mean()) / (self.dx[2] * (self.n[2] - 1)))

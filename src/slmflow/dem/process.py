@@ -74,7 +74,7 @@ class Run:
         if self.gas is None:
             return {}
         g = self.gas
-        return {"gas_cells": int(np.prod(g.n)), "gas_cell_m": float(g.h.max()), "gas_couple_every": g.every,
+        return {"gas_cells": int(np.prod(g.n)), "gas_cell_m": float(g.dx.max()), "gas_couple_every": g.every,
                 "gas_max_cell_reynolds": g.max_cell_reynolds, "gas_void_floor_hits": g.eps_floor_hits}
 
     def check_finite(self, what: str) -> None:

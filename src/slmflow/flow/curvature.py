@@ -32,21 +32,8 @@ diluted by the cells whose stencils do not reach it, and the spurious velocity d
 at 1 µs, 1.5e-3 at 18 µs, 1.5e-4 at 57 µs).
 In a one-cell-thick slab the transverse direction contributes nothing, giving the 2-D curvature.
 
-Tried and not kept: a fourth-order height function. It used the 5×5 block of columns without its four
-corners, with weights exact for quartic column averages, and corrected h_x, h_xx and h_xy for the
-transverse averaging with the 3×3 differences. From the starting fractions of a sphere it is much better:
-κ/κ0 on R = 5 cells is 0.995–0.999 (sd 5e-4) against 1.009–1.019 (sd 1.8e-3) here. But only 105 of
-the 457 cut cells there have 21 columns that cross the interface; the far columns miss the sphere. With the
-rest filled, the result hangs on the fill's reach:
-- Over the 5×5×5 block (reach 2) the static droplet went unstable (17 m/s by 15 µs).
-- Over the 7×7×7 block (reach 3) it stayed stable to 80 µs. Its currents fell 5× (peak 3.2e-3 m/s,
-  3.6e-4 at 20 µs, 1.1e-5 at 80 µs), and on D = 14 cells 5.7e-3 against 3.0e-2. But on the l = 2
-  oscillating droplet (D = 16 cells) the fill smeared the restoring force: the shape moment came back
-  to only 0.21 of its start after one period (0.92 here), and the measured period was −4.9 % off.
-- The fourth-order value where valid and the 3×3 elsewhere oscillate well (+3.3 %). But the two orders
-  read 1.9 % apart on R = 5, and the static currents grew to 5.5e-2 m/s.
-At D = 25 cells, where the fourth-order stencil is valid almost everywhere, both schemes oscillate
-correctly (+1.7 % against +1.2 %).
+The fourth-order height function tried against the spurious currents, and why it was not kept, is in
+docs/tried.md.
 """
 
 from __future__ import annotations
@@ -57,7 +44,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..jit import by_size
-from .plic import _cd, mycs_normal
+from .plic import cyclic_cell, mycs_normal
 from .vof import PURE
 
 #: Cells counted either side of the centre in a height column (columns of 7) ...
@@ -83,26 +70,26 @@ MAX_SLOPE2 = 1.2
 
 
 @njit(cache=True)
-def _height_curvature(f, i, j, k, d, inv_h, H):
+def _height_curvature(f, i, j, k, d, inv_dx, H):
     """κ from the 3×3 columns along d around (i, j, k); NaN if a column does not cross the interface
     completely. H is a 3×3 scratch array for the heights."""
-    up = _cd(f, i, j, k, d, 1, 0, 0) < _cd(f, i, j, k, d, -1, 0, 0)      # metal below, gas above
+    up = cyclic_cell(f, i, j, k, d, 1, 0, 0) < cyclic_cell(f, i, j, k, d, -1, 0, 0)      # metal below, gas above
     for a in range(-1, 2):
         for b in range(-1, 2):
             lo = -COLUMN_HALF                  # extend each end until it is pure, up to COLUMN_MAX
-            while lo > -COLUMN_MAX and END_PURE < _cd(f, i, j, k, d, lo, a, b) < 1.0 - END_PURE:
+            while lo > -COLUMN_MAX and END_PURE < cyclic_cell(f, i, j, k, d, lo, a, b) < 1.0 - END_PURE:
                 lo -= 1
             hi = COLUMN_HALF
-            while hi < COLUMN_MAX and END_PURE < _cd(f, i, j, k, d, hi, a, b) < 1.0 - END_PURE:
+            while hi < COLUMN_MAX and END_PURE < cyclic_cell(f, i, j, k, d, hi, a, b) < 1.0 - END_PURE:
                 hi += 1
-            f_lo, f_hi = _cd(f, i, j, k, d, lo, a, b), _cd(f, i, j, k, d, hi, a, b)
+            f_lo, f_hi = cyclic_cell(f, i, j, k, d, lo, a, b), cyclic_cell(f, i, j, k, d, hi, a, b)
             if up and not (f_lo >= 1.0 - END_PURE and f_hi <= END_PURE):
                 return math.nan
             if not up and not (f_lo <= END_PURE and f_hi >= 1.0 - END_PURE):
                 return math.nan
             s = 0.0
             for t in range(lo, hi + 1):
-                s += _cd(f, i, j, k, d, t, a, b)
+                s += cyclic_cell(f, i, j, k, d, t, a, b)
             # the metal beyond the column's metal end, counted from ±COLUMN_MAX: one origin for all nine
             H[a + 1, b + 1] = s + (lo + COLUMN_MAX if up else COLUMN_MAX - hi)
     hx = 0.5 * (H[2, 1] - H[0, 1])
@@ -112,22 +99,22 @@ def _height_curvature(f, i, j, k, d, inv_h, H):
     hxx = H[2, 1] - 2.0 * H[1, 1] + H[0, 1]
     hyy = H[1, 2] - 2.0 * H[1, 1] + H[1, 0]
     hxy = 0.25 * (H[2, 2] - H[2, 0] - H[0, 2] + H[0, 0])
-    return -(hxx * (1.0 + hy * hy) + hyy * (1.0 + hx * hx) - 2.0 * hxy * hx * hy) * inv_h / (1.0 + hx * hx + hy * hy) ** 1.5
+    return -(hxx * (1.0 + hy * hy) + hyy * (1.0 + hx * hx) - 2.0 * hxy * hx * hy) * inv_dx / (1.0 + hx * hx + hy * hy) ** 1.5
 
 
 @njit(cache=True, parallel=True)
-def _curvature_kernel(f, h, kappa):
-    """κ [1/m] in every cut cell of f (grid spacing h), NaN elsewhere. Returns the number of cut cells
+def _curvature_kernel(f, dx, kappa):
+    """κ [1/m] in every cut cell of f (grid spacing dx), NaN elsewhere. Returns the number of cut cells
     whose κ came from neither their own heights nor a neighbour's (set to 0). Each loop writes only its
     own cell (the fill reads the previous pass), so the parallel and serial codes agree to the bit."""
-    nx, ny, nz = f.shape
+    n0, n1, n2 = f.shape
     kappa[:] = math.nan
-    inv_h = 1.0 / h
+    inv_dx = 1.0 / dx
     cut = np.zeros(f.shape, np.bool_)
-    for j in prange(ny):                             # (along y: the cut cells of a plate share a few z planes)
+    for j in prange(n1):                             # (along y: the cut cells of a plate share a few z planes)
         H = np.empty((3, 3))                         # the stencil's heights, one per thread's plane
-        for i in range(nx):
-            for k in range(nz):
+        for i in range(n0):
+            for k in range(n2):
                 c = f[i, j, k]
                 if c <= PURE or c >= 1.0 - PURE:
                     continue
@@ -143,7 +130,7 @@ def _curvature_kernel(f, h, kappa):
                 elif a2 > a1:
                     order = (0, 2, 1)
                 for d in order:
-                    kd = _height_curvature(f, i, j, k, d, inv_h, H)
+                    kd = _height_curvature(f, i, j, k, d, inv_dx, H)
                     if not math.isnan(kd):
                         kappa[i, j, k] = kd
                         break
@@ -151,16 +138,16 @@ def _curvature_kernel(f, h, kappa):
     # where there are none, after FILL_PASSES, of the neighbours filled in the pass before
     for _ in range(FILL_PASSES):
         fill = kappa.copy()
-        for j in prange(ny):
-            for i in range(nx):
-                for k in range(nz):
+        for j in prange(n1):
+            for i in range(n0):
+                for k in range(n2):
                     if not cut[i, j, k] or not math.isnan(kappa[i, j, k]):
                         continue
                     s = 0.0
                     n = 0
-                    for a in range(max(i - FILL_RADIUS, 0), min(i + FILL_RADIUS + 1, nx)):
-                        for b in range(max(j - FILL_RADIUS, 0), min(j + FILL_RADIUS + 1, ny)):
-                            for c in range(max(k - FILL_RADIUS, 0), min(k + FILL_RADIUS + 1, nz)):
+                    for a in range(max(i - FILL_RADIUS, 0), min(i + FILL_RADIUS + 1, n0)):
+                        for b in range(max(j - FILL_RADIUS, 0), min(j + FILL_RADIUS + 1, n1)):
+                            for c in range(max(k - FILL_RADIUS, 0), min(k + FILL_RADIUS + 1, n2)):
                                 v = kappa[a, b, c]
                                 if cut[a, b, c] and not math.isnan(v):
                                     s += v
@@ -169,9 +156,9 @@ def _curvature_kernel(f, h, kappa):
                         fill[i, j, k] = s / n
         kappa[:] = fill
     missing = 0
-    for j in prange(ny):
-        for i in range(nx):
-            for k in range(nz):
+    for j in prange(n1):
+        for i in range(n0):
+            for k in range(n2):
                 if cut[i, j, k] and math.isnan(kappa[i, j, k]):
                     kappa[i, j, k] = 0.0
                     missing += 1

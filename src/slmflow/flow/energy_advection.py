@@ -61,10 +61,10 @@ def _energy_sweep_kernel(hv, T, Tn, c, U, flux, axis, r, H1, c2, T0, dT):
                 q = min(max(int(x), 0), H1.size - 2)
                 H = H1[q] + (x - q) * (H1[q + 1] - H1[q])
                 E[i, j, k] = fm * H + (s - fm) * c2 * (Tu - T0)
-    nx, ny, nz = hv.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
+    n0, n1, n2 = hv.shape
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
                 if axis == 0:
                     dE = E[i + 1, j, k] - E[i, j, k]
                     du = U[i + 1, j, k] - U[i, j, k]
@@ -103,21 +103,21 @@ temperature_of = by_size(_temperature_of_kernel)
 
 
 @njit(cache=True, parallel=True)
-def _normal_heat_kernel(u, v, w, mu, h, phi):
+def _normal_heat_kernel(u, v, w, mu, dx, phi):
     """phi = Σ_a 2μ (∂_a u_a)² from each cell's two faces."""
-    nx, ny, nz = mu.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
-                du = (u[i + 1, j, k] - u[i, j, k]) / h
-                dv = (v[i, j + 1, k] - v[i, j, k]) / h
-                dw = (w[i, j, k + 1] - w[i, j, k]) / h
+    n0, n1, n2 = mu.shape
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
+                du = (u[i + 1, j, k] - u[i, j, k]) / dx
+                dv = (v[i, j + 1, k] - v[i, j, k]) / dx
+                dw = (w[i, j, k + 1] - w[i, j, k]) / dx
                 m2 = 2.0 * mu[i, j, k]
                 phi[i, j, k] = (m2 * (du * du) + m2 * (dv * dv)) + m2 * (dw * dw)
 
 
 @njit(cache=True, parallel=True)
-def _shear_heat_kernel(ua, ub, Eab, a, b, h, e, phi):
+def _shear_heat_kernel(ua, ub, Eab, a, b, dx, e, phi):
     """For the edges of the axis pair (a, b): e = μ_e s² on every edge, s = ∂_b u_a + ∂_a u_b with the
     no-slip ghost −u past a wall; then phi += ¼ of the four edges round each cell. Eab and e have the
     cells' shape +1 along a and b."""
@@ -133,11 +133,11 @@ def _shear_heat_kernel(ua, ub, Eab, a, b, h, e, phi):
                 # ∂_b u_a: u_a on this edge's b-side faces, (p) and (p − b)
                 hi = ua[p0, p1, p2] if pb < nb else -ua[p0 - bx0, p1 - bx1, p2 - bx2]
                 lo = ua[p0 - bx0, p1 - bx1, p2 - bx2] if pb > 0 else -ua[p0, p1, p2]
-                s1 = (hi - lo) / h
+                s1 = (hi - lo) / dx
                 # ∂_a u_b: u_b at (p) and (p − a)
                 hi = ub[p0, p1, p2] if pa < na else -ub[p0 - ax0, p1 - ax1, p2 - ax2]
                 lo = ub[p0 - ax0, p1 - ax1, p2 - ax2] if pa > 0 else -ub[p0, p1, p2]
-                s = s1 + (hi - lo) / h
+                s = s1 + (hi - lo) / dx
                 e[p0, p1, p2] = Eab[p0, p1, p2] * s * s
     m0, m1, m2 = phi.shape
     for i in prange(m0):
@@ -153,7 +153,7 @@ _normal_heat = by_size(_normal_heat_kernel)
 _shear_heat = by_size(_shear_heat_kernel)
 
 
-def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float, E: dict | None = None) -> np.ndarray:
+def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, dx: float, E: dict | None = None) -> np.ndarray:
     """Φ [W/m³] at the cell centres, the discrete dissipation of the viscous operator (viscosity.py):
     2μ (∂_a u_a)² in each cell from its two faces, and μ_e (∂_b u_a + ∂_a u_b)² on each edge (the edge's
     harmonic μ_e, no-slip ghosts at the walls), a quarter of each edge to each of its four cells (a wall edge's
@@ -162,11 +162,11 @@ def dissipation(U: tuple[np.ndarray, ...], mu: np.ndarray, h: float, E: dict | N
     next to it and heat that cell by 1e4 K in one step (measured). E: the edge viscosities of mu
     (viscosity.edge_viscosities), when the caller has them already."""
     phi = np.empty_like(mu)
-    _normal_heat(*U, mu, h, phi)
+    _normal_heat(*U, mu, dx, phi)
     if E is None:
         E = edge_viscosities(mu)
     for (a, b), Eab in E.items():
         if mu.shape[a] == 1 or mu.shape[b] == 1:
             continue                                     # a one-cell axis is a symmetry direction
-        _shear_heat(U[a], U[b], Eab, a, b, h, np.empty_like(Eab), phi)
+        _shear_heat(U[a], U[b], Eab, a, b, dx, np.empty_like(Eab), phi)
     return phi

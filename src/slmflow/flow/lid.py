@@ -16,8 +16,8 @@ import numpy as np
 from .metal_removal import metal_to_gas
 
 
-def absorb_at_lid(alpha: np.ndarray, T: np.ndarray, h: np.ndarray, rho_c2: float, T0: float,
+def absorb_at_lid(alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, rho_c2: float, T0: float,
                   cell_volume: float) -> tuple[float, float]:
     """Turn the metal of the top layer (arrays (z, y, x), layer z = −1) into gas, in place. Returns the metal
     volume [m³] and the enthalpy [J] taken out of the domain."""
-    return metal_to_gas(alpha[-1], T[-1], h[-1], alpha[-1] > 0.0, rho_c2, T0, cell_volume)
+    return metal_to_gas(alpha[-1], T[-1], hv[-1], alpha[-1] > 0.0, rho_c2, T0, cell_volume)

@@ -24,7 +24,7 @@ from .terms import FaceContext
 
 
 @njit(cache=True, inline="always")
-def _central(q, i, j, k, axis, h):
+def _central(q, i, j, k, axis, dx):
     """∂q/∂x_axis at a cell centre: central inside, one-sided at the box's ends, 0 on a one-cell axis (the
     differences and divisions of numpy.gradient)."""
     n = q.shape[axis]
@@ -33,24 +33,24 @@ def _central(q, i, j, k, axis, h):
     di, dj, dk = int(axis == 0), int(axis == 1), int(axis == 2)
     m = (i, j, k)[axis]
     if m == 0:
-        return (q[i + di, j + dj, k + dk] - q[i, j, k]) / h
+        return (q[i + di, j + dj, k + dk] - q[i, j, k]) / dx
     if m == n - 1:
-        return (q[i, j, k] - q[i - di, j - dj, k - dk]) / h
-    return (q[i + di, j + dj, k + dk] - q[i - di, j - dj, k - dk]) / (2.0 * h)
+        return (q[i, j, k] - q[i - di, j - dj, k - dk]) / dx
+    return (q[i + di, j + dj, k + dk] - q[i - di, j - dj, k - dk]) / (2.0 * dx)
 
 
 @njit(cache=True, parallel=True)
-def _marangoni_kernel(alpha1, T, melt_fraction, dsigma_dT, h, cx, cy, cz):
+def _marangoni_kernel(alpha1, T, melt_fraction, dsigma_dT, dx, cx, cy, cz):
     """The cell stress of the module docstring, its three components into cx, cy, cz."""
-    nx, ny, nz = T.shape
-    for i0 in prange(nx):
+    n0, n1, n2 = T.shape
+    for i0 in prange(n0):
         i = np.int64(i0)                   # signed, like j and k (a parallel loop's index may be unsigned)
-        for j in range(ny):
-            for k in range(nz):
-                t0, t1, t2 = _central(T, i, j, k, 0, h), _central(T, i, j, k, 1, h), _central(T, i, j, k, 2, h)
-                a0 = _central(alpha1, i, j, k, 0, h)
-                a1 = _central(alpha1, i, j, k, 1, h)
-                a2 = _central(alpha1, i, j, k, 2, h)
+        for j in range(n1):
+            for k in range(n2):
+                t0, t1, t2 = _central(T, i, j, k, 0, dx), _central(T, i, j, k, 1, dx), _central(T, i, j, k, 2, dx)
+                a0 = _central(alpha1, i, j, k, 0, dx)
+                a1 = _central(alpha1, i, j, k, 1, dx)
+                a2 = _central(alpha1, i, j, k, 2, dx)
                 mag = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
                 ndT = (a0 * t0 + a1 * t1 + a2 * t2) / mag if mag > 0.0 else 0.0
                 s = dsigma_dT * melt_fraction[i, j, k]
@@ -63,11 +63,11 @@ _marangoni = by_size(_marangoni_kernel)
 
 
 def marangoni_face_forces(alpha1: np.ndarray, T: np.ndarray, melt_fraction: np.ndarray, dsigma_dT: float,
-                          h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                          dx: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The face components of f_M [N/m³] (interior faces; the wall faces get 0)."""
     cells = tuple(np.empty(T.shape) for _ in range(3))
     _marangoni(np.ascontiguousarray(alpha1, dtype=float), np.ascontiguousarray(T, dtype=float),
-               np.ascontiguousarray(melt_fraction, dtype=float), float(dsigma_dT), float(h), *cells)
+               np.ascontiguousarray(melt_fraction, dtype=float), float(dsigma_dT), float(dx), *cells)
     faces = []
     for a in range(3):
         fa = face_mean_axis(cells[a], a)

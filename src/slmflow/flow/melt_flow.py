@@ -46,13 +46,13 @@ def flow_properties(scene: Scene, material: Material) -> FlowProperties:
 
 
 class MeltFlow:
-    """Flow on the active region of a (z, y, x) grid of cell size h."""
+    """Flow on the active region of a (z, y, x) grid of cell size dx."""
 
-    def __init__(self, scene: Scene, material: Material, tables: PropertyTables, shape: tuple[int, int, int], h: float):
+    def __init__(self, scene: Scene, material: Material, tables: PropertyTables, shape: tuple[int, int, int], dx: float):
         ph, fl = scene.physics, scene.flow
         self.terms = FlowTerms(advection=True, surface_tension=ph.surface_tension, marangoni=ph.marangoni,
                                recoil=ph.recoil, darcy=ph.darcy, gravity=fl.gravity_m_per_s2 > 0)
-        self.solver = FlowSolver(flow_properties(scene, material), self.terms, h,
+        self.solver = FlowSolver(flow_properties(scene, material), self.terms, dx,
                                  pressure_tol=fl.pressure_tol, viscous_tol=fl.viscous_tol)
         self.tables = tables
         self.state = FlowState.zeros(shape)
@@ -82,26 +82,26 @@ class MeltFlow:
             return {}
         return self.solver.limits(self.state)
 
-    def remove_escaped_metal(self, alpha: np.ndarray, T: np.ndarray, h: np.ndarray,
+    def remove_escaped_metal(self, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray,
                              cell_volume: float) -> tuple[float, float, float]:
         """After a step: metal in the top layer leaves through an absorbing lid (lid.py), metal above
         flow.vaporize_above_K as vapour (vapour.py; the whole grid is searched: a fragment the flow left outside
         the current box still sits in the beam).
-        α1 and h are updated in place. Returns the volumes [m³] that left through the lid and as vapour, and
+        α1 and the enthalpy hv are updated in place. Returns the volumes [m³] that left through the lid and as vapour, and
         the enthalpy [J] that left with them."""
         V_lid = V_vapour = E = 0.0
         rho_c2, T0 = self.tables.rho_c2, self.tables.T0
         if self.absorbing_lid:
-            V_lid, E_lid = absorb_at_lid(alpha, T, h, rho_c2, T0, cell_volume)
+            V_lid, E_lid = absorb_at_lid(alpha, T, hv, rho_c2, T0, cell_volume)
             E += E_lid
         if self.vaporize_above_K is not None:
-            V_vapour, E_vapour = vaporize_hot_metal(alpha, T, h, rho_c2, T0, self.vaporize_above_K, cell_volume)
+            V_vapour, E_vapour = vaporize_hot_metal(alpha, T, hv, rho_c2, T0, self.vaporize_above_K, cell_volume)
             E += E_vapour
         return V_lid, V_vapour, E
 
-    def step(self, alpha: np.ndarray, T: np.ndarray, h: np.ndarray, dt: float) -> float:
-        """One flow step on the current box (find_box first); α1, h and T updated in place. Returns the
-        viscous dissipation [J] added to h."""
+    def step(self, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, dt: float) -> float:
+        """One flow step on the current box (find_box first); α1, the enthalpy hv and T updated in place. Returns the
+        viscous dissipation [J] added to hv."""
         box = self.box
         if box is None:
             for x in self.state.U:
@@ -120,7 +120,7 @@ class MeltFlow:
             # step is redone from its start as 2, 4, … equal sub-steps (the gas next to a moving melt can
             # speed up tenfold in one step)
             n_sub = 2 ** attempt
-            f, Tb, hb = alpha[box].copy(), T[box].copy(), h[box].copy()
+            f, Tb, hb = alpha[box].copy(), T[box].copy(), hv[box].copy()
             st = FlowState(tuple(u.copy() for u in U0), self.state.p[box].copy())
             self.solver.sweeps = sweeps0
             dissipated, ok, bad = 0.0, True, 0
@@ -145,7 +145,7 @@ class MeltFlow:
                 f"flow step failed (dt = {dt:.3e} s in {n_sub} sub-steps): max |u| = {umax:.3e} m/s, α1 in "
                 f"[{f.min():.3e}, {f.max():.3e}], {bad} cells off the property table")
         alpha[box] = f
-        h[box] = hb
+        hv[box] = hb
         T[box] = Tb
         for a, x in enumerate(self.state.U):
             x[:] = 0.0

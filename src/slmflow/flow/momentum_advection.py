@@ -158,7 +158,7 @@ def momentum_sweep(U: tuple[np.ndarray, ...], U0: tuple[np.ndarray, ...], rho_f:
         (_own_sweep if axis == a else _cross_sweep)(*args)
 
 
-def advection_dt(U: tuple[np.ndarray, ...], h: float) -> float:
+def advection_dt(U: tuple[np.ndarray, ...], dx: float) -> float:
     """This term's stable step Δx / Σ_d max|u_d| [s] (inf at rest)."""
     s = sum(float(np.abs(x).max()) if x.size else 0.0 for x in U)
-    return h / s if s > 0 else np.inf
+    return dx / s if s > 0 else np.inf

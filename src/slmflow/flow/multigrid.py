@@ -45,20 +45,20 @@ SMOOTH_SWEEPS = 2
 @njit(cache=True, inline="always")
 def _a_cell(p, gx, gy, gz, i, j, k):
     """(A p) of one cell with bounds tests."""
-    nx, ny, nz = p.shape
+    n0, n1, n2 = p.shape
     d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
     s = -d * p[i, j, k]
     if i > 0:
         s += gx[i, j, k] * p[i - 1, j, k]
-    if i < nx - 1:
+    if i < n0 - 1:
         s += gx[i + 1, j, k] * p[i + 1, j, k]
     if j > 0:
         s += gy[i, j, k] * p[i, j - 1, k]
-    if j < ny - 1:
+    if j < n1 - 1:
         s += gy[i, j + 1, k] * p[i, j + 1, k]
     if k > 0:
         s += gz[i, j, k] * p[i, j, k - 1]
-    if k < nz - 1:
+    if k < n2 - 1:
         s += gz[i, j, k + 1] * p[i, j, k + 1]
     return s
 
@@ -68,21 +68,21 @@ def _operator_kernel(p, gx, gy, gz, b, out, residual):
     """out = A p, or out = b − A p when residual (b is not read otherwise). A row's inner cells run
     without bounds tests, in the same order of operations as the tested update (so the loop vectorises
     and the result is the same to the bit); its two end cells and the outer rows take the tested one."""
-    nx, ny, nz = p.shape
-    for i in prange(nx):
-        for j in range(ny):
-            if 0 < i < nx - 1 and 0 < j < ny - 1 and nz > 2:
-                for k in range(1, nz - 1):
+    n0, n1, n2 = p.shape
+    for i in prange(n0):
+        for j in range(n1):
+            if 0 < i < n0 - 1 and 0 < j < n1 - 1 and n2 > 2:
+                for k in range(1, n2 - 1):
                     d = gx[i, j, k] + gx[i + 1, j, k] + gy[i, j, k] + gy[i, j + 1, k] + gz[i, j, k] + gz[i, j, k + 1]
                     s = (-d * p[i, j, k] + gx[i, j, k] * p[i - 1, j, k] + gx[i + 1, j, k] * p[i + 1, j, k]
                          + gy[i, j, k] * p[i, j - 1, k] + gy[i, j + 1, k] * p[i, j + 1, k]
                          + gz[i, j, k] * p[i, j, k - 1] + gz[i, j, k + 1] * p[i, j, k + 1])
                     out[i, j, k] = b[i, j, k] - s if residual else s
-                for k in (0, nz - 1):
+                for k in (0, n2 - 1):
                     s = _a_cell(p, gx, gy, gz, i, j, k)
                     out[i, j, k] = b[i, j, k] - s if residual else s
             else:
-                for k in range(nz):
+                for k in range(n2):
                     s = _a_cell(p, gx, gy, gz, i, j, k)
                     out[i, j, k] = b[i, j, k] - s if residual else s
 
@@ -99,7 +99,7 @@ _RBGS_FAST = {"contract", "arcp", "nsz"}
 @njit(cache=True, inline="always", fastmath=_RBGS_FAST)
 def _gs_cell(p, b, gx, gy, gz, i, j, k):
     """The Gauss–Seidel update of one cell with bounds tests (walls and the grid's edges)."""
-    nx, ny, nz = p.shape
+    n0, n1, n2 = p.shape
     gw = gx[i, j, k]
     ge = gx[i + 1, j, k]
     gs = gy[i, j, k]
@@ -112,15 +112,15 @@ def _gs_cell(p, b, gx, gy, gz, i, j, k):
     s = 0.0
     if i > 0:
         s += gw * p[i - 1, j, k]
-    if i < nx - 1:
+    if i < n0 - 1:
         s += ge * p[i + 1, j, k]
     if j > 0:
         s += gs * p[i, j - 1, k]
-    if j < ny - 1:
+    if j < n1 - 1:
         s += gn * p[i, j + 1, k]
     if k > 0:
         s += gb * p[i, j, k - 1]
-    if k < nz - 1:
+    if k < n2 - 1:
         s += gt * p[i, j, k + 1]
     p[i, j, k] = (s - b[i, j, k]) / d
 
@@ -135,13 +135,13 @@ def _rbgs_kernel(p, b, gx, gy, gz, color):
     row computes the update of all its inner cells in one contiguous loop, which vectorises, and then
     stores every other one (a strided loop over the colour's cells alone does not vectorise). The row's
     two end cells and the outer rows take the bounds-tested update."""
-    nx, ny, nz = p.shape
-    for i in prange(nx):
-        new = np.empty(nz)
-        for j in range(ny):
+    n0, n1, n2 = p.shape
+    for i in prange(n0):
+        new = np.empty(n2)
+        for j in range(n1):
             k0 = (i + j + color) % 2
-            if 0 < i < nx - 1 and 0 < j < ny - 1 and nz > 2:
-                for k in range(1, nz - 1):
+            if 0 < i < n0 - 1 and 0 < j < n1 - 1 and n2 > 2:
+                for k in range(1, n2 - 1):
                     gw = gx[i, j, k]
                     ge = gx[i + 1, j, k]
                     gs = gy[i, j, k]
@@ -152,14 +152,14 @@ def _rbgs_kernel(p, b, gx, gy, gz, color):
                     s = (gw * p[i - 1, j, k] + ge * p[i + 1, j, k] + gs * p[i, j - 1, k] + gn * p[i, j + 1, k]
                          + gb * p[i, j, k - 1] + gt * p[i, j, k + 1])
                     new[k] = (s - b[i, j, k]) / d
-                for k in range(2 - k0, nz - 1, 2):
+                for k in range(2 - k0, n2 - 1, 2):
                     p[i, j, k] = new[k]
                 if k0 == 0:
                     _gs_cell(p, b, gx, gy, gz, i, j, 0)
-                if (nz - 1) % 2 == k0:
-                    _gs_cell(p, b, gx, gy, gz, i, j, nz - 1)
+                if (n2 - 1) % 2 == k0:
+                    _gs_cell(p, b, gx, gy, gz, i, j, n2 - 1)
             else:
-                for k in range(k0, nz, 2):
+                for k in range(k0, n2, 2):
                     _gs_cell(p, b, gx, gy, gz, i, j, k)
 
 
@@ -197,7 +197,7 @@ def _cg_update(p, rho, d, Ad, alpha, shift):
 
 
 @njit(cache=True, parallel=True, fastmath=_SUM_FAST)
-def _dot(a, b):
+def dot_product(a, b):
     af = a.reshape(a.size)
     bf = b.reshape(b.size)
     acc = 0.0
@@ -207,7 +207,7 @@ def _dot(a, b):
 
 
 @njit(cache=True, parallel=True)
-def _direction(d, z, beta):
+def cg_direction(d, z, beta):
     """d = z + β d."""
     df = d.reshape(d.size)
     zf = z.reshape(z.size)
@@ -218,19 +218,19 @@ def _direction(d, z, beta):
 @njit(cache=True)
 def _restrict(r, rc):
     rc[:] = 0.0
-    nx, ny, nz = r.shape
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
+    n0, n1, n2 = r.shape
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
                 rc[i // 2, j // 2, k // 2] += r[i, j, k]
 
 
 @njit(cache=True, parallel=True)
 def _prolong_add(ec, e):
-    nx, ny, nz = e.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
+    n0, n1, n2 = e.shape
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
                 e[i, j, k] += ec[i // 2, j // 2, k // 2]
 
 
@@ -244,12 +244,12 @@ _operator = by_size(_operator_kernel)
 _rbgs_serial = serial_copy(_rbgs_kernel)
 _operator_serial = _operator.serial
 _prolong_serial = serial_copy(_prolong_add)
-_dot_serial = serial_copy(_dot)
+dot_product_serial = serial_copy(dot_product)
 _mean_after_serial = serial_copy(_mean_after)
 _cg_update_serial = serial_copy(_cg_update)
-_direction_serial = serial_copy(_direction)
+cg_direction_serial = serial_copy(cg_direction)
 #: Arrays a level contributes to the V-cycle's typed list: gx, gy, gz, r, e, b.
-_HIERARCHY = 6
+HIERARCHY_ARRAYS = 6
 
 
 def _apply(p, g, out):
@@ -273,10 +273,10 @@ def _smooth_level(e, b, gx, gy, gz, sweeps, first, big):
 def _down_leg(b0, e0, H, sweeps):
     """The V-cycle's way down, in one call (a Python loop over the levels cost ~50 kernel dispatches a
     cycle): on every level but the coarsest, e = 0, `sweeps` forward red–black sweeps, the residual, and its
-    restriction to the next level's b. H holds each level's gx, gy, gz, r, e, b in turn (_HIERARCHY entries
+    restriction to the next level's b. H holds each level's gx, gy, gz, r, e, b in turn (HIERARCHY_ARRAYS entries
     a level; one typed list: each list argument costs a conversion per call); level 0 is b0, e0 instead of
     its own e, b. Each kernel runs parallel or serial by the level's size, as by_size chooses."""
-    n = _HIERARCHY
+    n = HIERARCHY_ARRAYS
     for lv in range(len(H) // n - 1):
         gx, gy, gz, r = H[n * lv], H[n * lv + 1], H[n * lv + 2], H[n * lv + 3]
         bl = b0 if lv == 0 else H[n * lv + 5]
@@ -296,7 +296,7 @@ def _up_leg(b0, e0, H, sweeps):
     """The V-cycle's way up, in one call, after the coarsest level's e is solved: on every finer level, the
     coarse correction prolonged and added, then `sweeps` red–black sweeps in reverse colour order (the
     cycle stays a symmetric preconditioner). H as for _down_leg."""
-    n = _HIERARCHY
+    n = HIERARCHY_ARRAYS
     for lv in range(len(H) // n - 2, -1, -1):
         gx, gy, gz = H[n * lv], H[n * lv + 1], H[n * lv + 2]
         bl = b0 if lv == 0 else H[n * lv + 5]
@@ -367,19 +367,19 @@ class _Level:
 
 
 class PressureSolver:
-    """MGPCG for ∇·(β∇p) = s on a uniform grid of spacing h with face coefficients βx, βy, βz
-    (shapes (nx+1, ny, nz), (nx, ny+1, nz), (nx, ny, nz+1)); dirichlet[axis] = (low side, high side)
+    """MGPCG for ∇·(β∇p) = s on a uniform grid of spacing dx with face coefficients βx, βy, βz
+    (shapes (n0+1, n1, n2), (n0, n1+1, n2), (n0, n1, n2+1): axes in the arrays' order); dirichlet[axis] = (low side, high side)
     True where p = 0 on that side, else a wall. Build once per step (β changes with α1), then solve."""
 
-    def __init__(self, beta: tuple[np.ndarray, np.ndarray, np.ndarray], h: float,
+    def __init__(self, beta: tuple[np.ndarray, np.ndarray, np.ndarray], dx: float,
                  dirichlet=((False, False), (False, False), (False, False))):
         bx = beta[0]
         shape = (bx.shape[0] - 1, bx.shape[1], bx.shape[2])
         self.shape = shape
-        self.h = h
+        self.dx = dx
         self.singular = not any(any(d) for d in dirichlet)
-        widths = [np.full(n, h) for n in shape]
-        ba = [np.ascontiguousarray(beta[a], float) * h * h for a in range(3)]
+        widths = [np.full(n, dx) for n in shape]
+        ba = [np.ascontiguousarray(beta[a], float) * dx * dx for a in range(3)]
         self.levels: list[_Level] = []
         while True:
             g = tuple(_conductance(ba[a], widths[a], a, dirichlet[a]) for a in range(3))
@@ -426,7 +426,7 @@ class PressureSolver:
         ‖b − A p‖₂ / ‖b‖₂ with b = s × cell volume. With walls all round, the mean of s is removed first
         (a closed box has a solution only for a zero net source) and p is returned with zero mean."""
         g = self.levels[0].g
-        b = s * self.h ** 3
+        b = s * self.dx ** 3
         if self.singular:
             b = b - b.mean()
         bnorm = float(np.linalg.norm(b))
@@ -436,8 +436,8 @@ class PressureSolver:
             return 0.0
         Ad = np.empty_like(p)
         big = p.size >= PARALLEL_MIN_CELLS
-        dot, mean_after = (_dot, _mean_after) if big else (_dot_serial, _mean_after_serial)
-        cg_update, direction = (_cg_update, _direction) if big else (_cg_update_serial, _direction_serial)
+        dot, mean_after = (dot_product, _mean_after) if big else (dot_product_serial, _mean_after_serial)
+        cg_update, direction = (_cg_update, cg_direction) if big else (_cg_update_serial, cg_direction_serial)
         _apply(p, g, Ad)
         rho = Ad - b                                  # residual of K p = −b, K = −A
         if self.singular:

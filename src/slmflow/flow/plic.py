@@ -177,12 +177,12 @@ def plane_alpha(mx, my, mz, f):
 @njit(cache=True, inline="always")
 def _c(f, i, j, k):
     """Fraction with zero-gradient continuation past the grid's edges."""
-    nx, ny, nz = f.shape
-    return f[min(max(i, 0), nx - 1), min(max(j, 0), ny - 1), min(max(k, 0), nz - 1)]
+    n0, n1, n2 = f.shape
+    return f[min(max(i, 0), n0 - 1), min(max(j, 0), n1 - 1), min(max(k, 0), n2 - 1)]
 
 
 @njit(cache=True, inline="always")
-def _cd(f, i, j, k, d, t, a, b):
+def cyclic_cell(f, i, j, k, d, t, a, b):
     """Fraction at offset t along axis d and a, b along the next two axes (cyclic)."""
     if d == 0:
         return _c(f, i + t, j + a, k + b)
@@ -210,13 +210,13 @@ def mycs_normal(f, i, j, k):
         h2p = 0.0
         h2m = 0.0
         for t in range(-1, 2):
-            h1p += _cd(f, i, j, k, d, t, 1, 0)
-            h1m += _cd(f, i, j, k, d, t, -1, 0)
-            h2p += _cd(f, i, j, k, d, t, 0, 1)
-            h2m += _cd(f, i, j, k, d, t, 0, -1)
+            h1p += cyclic_cell(f, i, j, k, d, t, 1, 0)
+            h1m += cyclic_cell(f, i, j, k, d, t, -1, 0)
+            h2p += cyclic_cell(f, i, j, k, d, t, 0, 1)
+            h2m += cyclic_cell(f, i, j, k, d, t, 0, -1)
             for u in range(-1, 2):
-                lo_end += _cd(f, i, j, k, d, -1, t, u)
-                hi_end += _cd(f, i, j, k, d, 1, t, u)
+                lo_end += cyclic_cell(f, i, j, k, d, -1, t, u)
+                hi_end += cyclic_cell(f, i, j, k, d, 1, t, u)
         if lo_end == hi_end:
             continue
         md = 1.0 if lo_end > hi_end else -1.0        # metal on the −d side: normal along +d

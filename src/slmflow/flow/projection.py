@@ -1,7 +1,8 @@
 """MAC-grid pieces of the fractional-step projection (paper Eq. 6): face densities from α1, the
 divergence of the face velocities and the pressure-gradient correction.
 
-Layout: u (nx+1, ny, nz), v (nx, ny+1, nz), w (nx, ny, nz+1); walls are the box's faces (normal
+Layout, axes named in the arrays' order (axis 0 is z in the melt stage): U[0] (n0+1, n1, n2), U[1] (n0, n1+1, n2),
+U[2] (n0, n1, n2+1); walls are the box's faces (normal
 velocity 0, no slip). With β = 1/ρ_f on the faces, a step is
 
     ∇·(β ∇p) = ∇·u*/Δt,  uⁿ⁺¹ = u* − Δt β ∇p
@@ -73,23 +74,23 @@ def face_density(alpha: np.ndarray, rho1: float, rho2: float) -> tuple[np.ndarra
 
 
 @njit(cache=True, parallel=True)
-def _divergence_kernel(u, v, w, h, out):
+def _divergence_kernel(u, v, w, dx, out):
     """out = ∇·u at the cell centres."""
-    nx, ny, nz = out.shape
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
-                out[i, j, k] = (u[i + 1, j, k] - u[i, j, k] + v[i, j + 1, k] - v[i, j, k] + w[i, j, k + 1] - w[i, j, k]) / h
+    n0, n1, n2 = out.shape
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
+                out[i, j, k] = (u[i + 1, j, k] - u[i, j, k] + v[i, j + 1, k] - v[i, j, k] + w[i, j, k + 1] - w[i, j, k]) / dx
 
 
 @njit(cache=True, parallel=True)
-def _correct_kernel(u, v, w, p, bx, by, bz, dt, h):
+def _correct_kernel(u, v, w, p, bx, by, bz, dt, dx):
     """u −= Δt β ∂p on the interior faces (wall faces keep zero normal velocity)."""
-    nx, ny, nz = p.shape
-    c = dt / h
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
+    n0, n1, n2 = p.shape
+    c = dt / dx
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
                 if i > 0:
                     u[i, j, k] -= c * bx[i, j, k] * (p[i, j, k] - p[i - 1, j, k])
                 if j > 0:

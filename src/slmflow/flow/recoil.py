@@ -19,29 +19,29 @@ from .terms import FaceContext
 
 
 @njit(cache=True, parallel=True)
-def _recoil_kernel(alpha1, px, py, pz, h, fx, fy, fz):
-    """f_r on the interior faces: the face's p_r (px, py, pz) times its cells' α1 difference over h; walls 0."""
-    nx, ny, nz = alpha1.shape
-    for i0 in prange(nx + 1):
+def _recoil_kernel(alpha1, px, py, pz, dx, f0, f1, f2):
+    """f_r on the interior faces: the face's p_r (px, py, pz) times its cells' α1 difference over dx; walls 0."""
+    n0, n1, n2 = alpha1.shape
+    for i0 in prange(n0 + 1):
         i = np.int64(i0)                   # signed, like j and k (a parallel loop's index may be unsigned)
-        for j in range(ny + 1):
-            for k in range(nz + 1):
-                if j < ny and k < nz:
-                    fx[i, j, k] = px[i, j, k] * ((alpha1[i, j, k] - alpha1[i - 1, j, k]) / h) if 0 < i < nx else 0.0
-                if i < nx and k < nz:
-                    fy[i, j, k] = py[i, j, k] * ((alpha1[i, j, k] - alpha1[i, j - 1, k]) / h) if 0 < j < ny else 0.0
-                if i < nx and j < ny:
-                    fz[i, j, k] = pz[i, j, k] * ((alpha1[i, j, k] - alpha1[i, j, k - 1]) / h) if 0 < k < nz else 0.0
+        for j in range(n1 + 1):
+            for k in range(n2 + 1):
+                if j < n1 and k < n2:
+                    f0[i, j, k] = px[i, j, k] * ((alpha1[i, j, k] - alpha1[i - 1, j, k]) / dx) if 0 < i < n0 else 0.0
+                if i < n0 and k < n2:
+                    f1[i, j, k] = py[i, j, k] * ((alpha1[i, j, k] - alpha1[i, j - 1, k]) / dx) if 0 < j < n1 else 0.0
+                if i < n0 and j < n1:
+                    f2[i, j, k] = pz[i, j, k] * ((alpha1[i, j, k] - alpha1[i, j, k - 1]) / dx) if 0 < k < n2 else 0.0
 
 
 _recoil = by_size(_recoil_kernel)
 
 
-def recoil_face_forces(alpha1: np.ndarray, p_recoil: np.ndarray, h: float) -> tuple[np.ndarray, ...]:
+def recoil_face_forces(alpha1: np.ndarray, p_recoil: np.ndarray, dx: float) -> tuple[np.ndarray, ...]:
     """Face components of f_r [N/m³] from the cell recoil pressures p_recoil [Pa] (wall faces 0)."""
-    nx, ny, nz = alpha1.shape
-    faces = (np.empty((nx + 1, ny, nz)), np.empty((nx, ny + 1, nz)), np.empty((nx, ny, nz + 1)))
-    _recoil(np.ascontiguousarray(alpha1, dtype=float), *face_mean(p_recoil), float(h), *faces)
+    n0, n1, n2 = alpha1.shape
+    faces = (np.empty((n0 + 1, n1, n2)), np.empty((n0, n1 + 1, n2)), np.empty((n0, n1, n2 + 1)))
+    _recoil(np.ascontiguousarray(alpha1, dtype=float), *face_mean(p_recoil), float(dx), *faces)
     return faces
 
 

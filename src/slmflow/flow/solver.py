@@ -110,13 +110,13 @@ class Energy:
 
 
 class FlowSolver:
-    """One flow step on a box of uniform cells of size h (see the module docstring for the order)."""
+    """One flow step on a box of uniform cells of size dx (see the module docstring for the order)."""
 
-    def __init__(self, props: FlowProperties, terms: FlowTerms, h: float, *, pressure_tol: float = PRESSURE_TOL,
+    def __init__(self, props: FlowProperties, terms: FlowTerms, dx: float, *, pressure_tol: float = PRESSURE_TOL,
                  viscous_tol: float = VISCOUS_TOL, curvature_of: Callable = curvature):
-        """curvature_of(f, h, kappa) fills κ in the cut cells (NaN elsewhere): the height functions of
+        """curvature_of(f, dx, kappa) fills κ in the cut cells (NaN elsewhere): the height functions of
         curvature.py; a verification case may pass the exact κ to isolate the force balance."""
-        self.props, self.terms, self.h = props, terms, h
+        self.props, self.terms, self.dx = props, terms, dx
         self.pressure_tol, self.viscous_tol = pressure_tol, viscous_tol
         self.face_forces: list[FaceForce] = []      # off means absent: only the active terms (terms.py)
         if terms.surface_tension:
@@ -136,16 +136,16 @@ class FlowSolver:
     # ------------------------------------------------------------------------------------------
     def limits(self, state: FlowState) -> dict[str, float]:
         """Each active term's stable time step [s] (before the cfl factor)."""
-        pr, h = self.props, self.h
+        pr, dx = self.props, self.dx
         out = {}
         umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in state.U)
-        out["vof"] = MAX_SWEEP_COURANT * h / umax if umax > 0 else math.inf
+        out["vof"] = MAX_SWEEP_COURANT * dx / umax if umax > 0 else math.inf
         if self.terms.advection:
-            out["advection"] = advection_dt(state.U, h)
+            out["advection"] = advection_dt(state.U, dx)
         if self.terms.surface_tension:
-            out["capillary"] = capillary_dt(pr.rho1, pr.rho2, pr.sigma, h)
+            out["capillary"] = capillary_dt(pr.rho1, pr.rho2, pr.sigma, dx)
         if self.force_accel > 0:
-            out["surface_force"] = math.sqrt(h / self.force_accel)
+            out["surface_force"] = math.sqrt(dx / self.force_accel)
         return out
 
     def stable_dt(self, state: FlowState) -> float:
@@ -155,7 +155,7 @@ class FlowSolver:
     def _vof_for(self, shape) -> VOFAdvection:
         adv = self._vof.get(shape)
         if adv is None:
-            adv = self._vof[shape] = VOFAdvection(shape, (self.h,) * 3)
+            adv = self._vof[shape] = VOFAdvection(shape, (self.dx,) * 3)
         return adv
 
     def surface_forces(self, ctx: FaceContext) -> list[np.ndarray]:
@@ -194,7 +194,7 @@ class FlowSolver:
         κ then starts at 3e-2 m/s instead of round-off. Call it once where a run starts at rest."""
         pr = self.props
         rho_f = face_density(f, pr.rho1, pr.rho2)
-        F = self.surface_forces(FaceContext(f, T, rho_f, self.h, pr))
+        F = self.surface_forces(FaceContext(f, T, rho_f, self.dx, pr))
         G = []
         for a in range(3):
             g = F[a] / rho_f[a]
@@ -203,19 +203,19 @@ class FlowSolver:
             zero_walls(g, a)
             G.append(g)
         div = np.empty_like(f)
-        divergence(*G, self.h, div)
+        divergence(*G, self.dx, div)
         p = np.zeros_like(f)
-        PressureSolver(tuple(1.0 / r for r in rho_f), self.h).solve(div, p, tol=self.pressure_tol)
+        PressureSolver(tuple(1.0 / r for r in rho_f), self.dx).solve(div, p, tol=self.pressure_tol)
         state.p[:] = p - p.mean()
 
     def step(self, state: FlowState, f: np.ndarray, T: np.ndarray, dt: float, energy: Energy | None = None) -> None:
         """Advance state, f (α1) and energy.hv by dt in place (module docstring, steps 1–7)."""
-        pr, h, tm = self.props, self.h, self.terms
+        pr, dx, tm = self.props, self.dx, self.terms
         U, p = state.U, state.p
         # 1. properties
         rho_f = face_density(f, pr.rho1, pr.rho2)
         mu = f * pr.mu1_of_T(T) + (1.0 - f) * pr.mu2
-        ctx = FaceContext(f, T, rho_f, h, pr)
+        ctx = FaceContext(f, T, rho_f, dx, pr)
         D_f = self.damping(ctx)
         # 2. surface forces
         F = self.surface_forces(ctx)
@@ -227,26 +227,26 @@ class FlowSolver:
             if tm.gravity and a == 0:
                 r -= rho_f[a] * pr.gravity
             sl_in, sl_lo, sl_hi = _interior(a)
-            r[sl_in] -= (p[sl_hi] - p[sl_lo]) / h
+            r[sl_in] -= (p[sl_hi] - p[sl_lo]) / dx
             zero_walls(r, a)
             rhs.append(r)
         # 4. implicit viscosity (+ Darcy)
         diag = tuple(r / dt + (D_f[a] if D_f is not None else 0.0) for a, r in enumerate(rho_f))
-        visc = ViscousSolve(mu, diag, h)
+        visc = ViscousSolve(mu, diag, dx)
         visc.solve(tuple(rhs), U, tol=self.viscous_tol)
         # the heat of step 7 is the work of this solve, so it takes u* (the velocity the viscous operator acted
         # on): the projection's correction strains a nearly empty cell of solid-like μ (α1 ~ 1e-4, μ ~ 10³ Pa s)
         # that the solve had kept rigid, and Φ(uⁿ⁺¹) there heated it past 2·10⁴ K in a few steps (measured)
-        q = dissipation(U, mu, h, visc.E) * dt if energy is not None else None
+        q = dissipation(U, mu, dx, visc.E) * dt if energy is not None else None
         # 5. projection
         beta = tuple(1.0 / (r + (dt * D_f[a] if D_f is not None else 0.0)) for a, r in enumerate(rho_f))
         div = np.empty_like(f)
-        divergence(*U, h, div)
+        divergence(*U, dx, div)
         phi = np.zeros_like(f)
-        ps = PressureSolver(beta, h)
+        ps = PressureSolver(beta, dx)
         ps.solve(div / dt, phi, tol=self.pressure_tol)
-        correct(*U, phi, *beta, dt, h)
-        divergence(*U, h, div)
+        correct(*U, phi, *beta, dt, dx)
+        divergence(*U, dx, div)
         max_div = float(np.abs(div).max())
         p += phi
         p -= p.mean()
@@ -276,7 +276,7 @@ class FlowSolver:
         dissipated = 0.0
         if q is not None:
             energy.hv += q
-            dissipated = float(q.sum()) * h ** 3
+            dissipated = float(q.sum()) * dx ** 3
         self.umax = max(float(np.abs(x).max()) if x.size else 0.0 for x in U)
         self.stats = {"viscous_iterations": visc.iterations, "pressure_iterations": ps.iterations, "vof_substeps": n_sub,
                       "dissipated_J": dissipated, "umax": self.umax, "free_bodies": self.free_bodies,

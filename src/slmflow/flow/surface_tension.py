@@ -35,9 +35,9 @@ from .vof import PURE
 BODY_CONNECTIVITY = np.ones((3, 3, 3), bool)
 
 
-def capillary_dt(rho1: float, rho2: float, sigma: float, h: float) -> float:
+def capillary_dt(rho1: float, rho2: float, sigma: float, dx: float) -> float:
     """This term's stable step (Brackbill et al. 1992): Δt ≤ √((ρ1 + ρ2) Δx³ / (4π σ)) [s]."""
-    return math.sqrt((rho1 + rho2) * h ** 3 / (4 * math.pi * sigma))
+    return math.sqrt((rho1 + rho2) * dx ** 3 / (4 * math.pi * sigma))
 
 
 @njit(cache=True, inline="always")
@@ -50,28 +50,28 @@ def _face_kappa(ka, kb):
 
 
 @njit(cache=True, parallel=True)
-def _csf_face_forces_kernel(f, kappa, sigma, h, fx, fy, fz):
+def _csf_face_forces_kernel(f, kappa, sigma, dx, f0, f1, f2):
     """Force per volume [N/m³] on the interior faces (walls get 0); kappa NaN outside cut cells."""
-    nx, ny, nz = f.shape
-    fx[:] = 0.0
-    fy[:] = 0.0
-    fz[:] = 0.0
-    s = sigma / h
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
+    n0, n1, n2 = f.shape
+    f0[:] = 0.0
+    f1[:] = 0.0
+    f2[:] = 0.0
+    s = sigma / dx
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
                 if i > 0:
                     df = f[i, j, k] - f[i - 1, j, k]
                     if df != 0.0:
-                        fx[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i - 1, j, k]) * df
+                        f0[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i - 1, j, k]) * df
                 if j > 0:
                     df = f[i, j, k] - f[i, j - 1, k]
                     if df != 0.0:
-                        fy[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j - 1, k]) * df
+                        f1[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j - 1, k]) * df
                 if k > 0:
                     df = f[i, j, k] - f[i, j, k - 1]
                     if df != 0.0:
-                        fz[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j, k - 1]) * df
+                        f2[i, j, k] = s * _face_kappa(kappa[i, j, k], kappa[i, j, k - 1]) * df
 
 
 csf_face_forces = by_size(_csf_face_forces_kernel)

@@ -19,11 +19,11 @@ import numpy as np
 from .metal_removal import metal_to_gas
 
 
-def vaporize_hot_metal(alpha: np.ndarray, T: np.ndarray, h: np.ndarray, rho_c2: float, T0: float, T_vapour: float,
+def vaporize_hot_metal(alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, rho_c2: float, T0: float, T_vapour: float,
                        cell_volume: float) -> tuple[float, float]:
     """Turn the metal of every cell at or above T_vapour into gas, in place. Returns the metal volume [m³]
     and the enthalpy [J] removed. The whole grid is searched after every flow step, so the usual case (nothing
     that hot) returns after one pass over T (2.6 ms on 2.7 M cells, against 6.5 ms for the mask)."""
     if float(T.max()) < T_vapour:
         return 0.0, 0.0
-    return metal_to_gas(alpha, T, h, (alpha > 0.0) & (T >= T_vapour), rho_c2, T0, cell_volume)
+    return metal_to_gas(alpha, T, hv, (alpha > 0.0) & (T >= T_vapour), rho_c2, T0, cell_volume)

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..jit import PARALLEL_MIN_SIZE, by_size, serial_copy
-from .multigrid import _direction, _direction_serial, _dot, _dot_serial
+from .multigrid import cg_direction, cg_direction_serial, dot_product, dot_product_serial
 from .projection import FRAMES
 
 #: Relative residual at which the viscous solve stops, measured in the preconditioner's norm,
@@ -88,7 +88,7 @@ def _edge(E: dict, a: int, b: int) -> np.ndarray:
 # the arithmetic (measured).
 
 @njit(cache=True, inline="always")
-def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z, interior=False):
+def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx, out, a, x, y, z, interior=False):
     """out = diag·U_a − [∇·τ]_a on the a-face (x, y, z), diag·U_a on a wall face. Arrays in their native
     (x, y, z) order; U_a, U_b, U_c and E_ab, E_ac in component a's frame (a, b, c) = FRAMES[a]. In frame
     indices (i, j, k) along (a, b, c) the face force is the difference of τ_aa across the face and of τ_ab,
@@ -110,20 +110,20 @@ def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z, interio
         out[x, y, z] = diag[x, y, z] * u0
         return
     tn = 2.0 * (mu[x, y, z] * (Ua[x + ax, y + ay, z + az] - u0)
-                - mu[x - ax, y - ay, z - az] * (u0 - Ua[x - ax, y - ay, z - az])) * inv_h
+                - mu[x - ax, y - ay, z - az] * (u0 - Ua[x - ax, y - ay, z - az])) * inv_dx
     tb = 0.0
     if n1 > 1:
         if j + 1 < n1:
             tb += Eab[x + bx, y + by, z + bz] * ((Ua[x + bx, y + by, z + bz] - u0)
                                                  + (Ub[x + bx, y + by, z + bz]
-                                                    - Ub[x - ax + bx, y - ay + by, z - az + bz])) * inv_h
+                                                    - Ub[x - ax + bx, y - ay + by, z - az + bz])) * inv_dx
         else:
-            tb += Eab[x + bx, y + by, z + bz] * (-2.0 * u0) * inv_h
+            tb += Eab[x + bx, y + by, z + bz] * (-2.0 * u0) * inv_dx
         if j > 0:
             tb -= Eab[x, y, z] * ((u0 - Ua[x - bx, y - by, z - bz])
-                                  + (Ub[x, y, z] - Ub[x - ax, y - ay, z - az])) * inv_h
+                                  + (Ub[x, y, z] - Ub[x - ax, y - ay, z - az])) * inv_dx
         else:
-            tb -= Eab[x, y, z] * (2.0 * u0) * inv_h
+            tb -= Eab[x, y, z] * (2.0 * u0) * inv_dx
     tp = 0.0
     tm = 0.0
     if n2 == 1:
@@ -131,16 +131,16 @@ def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z, interio
     elif k + 1 < n2:
         tp = Eac[x + cx, y + cy, z + cz] * ((Ua[x + cx, y + cy, z + cz] - u0)
                                             + (Uc[x + cx, y + cy, z + cz]
-                                               - Uc[x - ax + cx, y - ay + cy, z - az + cz])) * inv_h
+                                               - Uc[x - ax + cx, y - ay + cy, z - az + cz])) * inv_dx
     else:
-        tp = Eac[x + cx, y + cy, z + cz] * (-2.0 * u0) * inv_h
+        tp = Eac[x + cx, y + cy, z + cz] * (-2.0 * u0) * inv_dx
     if n2 == 1:
         pass
     elif k > 0:
-        tm = Eac[x, y, z] * ((u0 - Ua[x - cx, y - cy, z - cz]) + (Uc[x, y, z] - Uc[x - ax, y - ay, z - az])) * inv_h
+        tm = Eac[x, y, z] * ((u0 - Ua[x - cx, y - cy, z - cz]) + (Uc[x, y, z] - Uc[x - ax, y - ay, z - az])) * inv_dx
     else:
-        tm = Eac[x, y, z] * (2.0 * u0) * inv_h
-    out[x, y, z] = diag[x, y, z] * u0 - (tn + tb + tp - tm) * inv_h
+        tm = Eac[x, y, z] * (2.0 * u0) * inv_dx
+    out[x, y, z] = diag[x, y, z] * u0 - (tn + tb + tp - tm) * inv_dx
 
 
 # One kernel per component, each calling _stress_face with its axis as a constant, and the loops in memory
@@ -149,42 +149,42 @@ def _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, a, x, y, z, interio
 # slower than the frame-order one (offsets and bounds no longer known at compile time).
 
 @njit(cache=True, parallel=True)
-def _stress_apply_x_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
+def _stress_apply_x_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx):
     """out = diag·u − [∇·τ]_x on the x faces (Ua, Ub, Uc = u, v, w; Eab, Eac = μ on the xy, xz edges)."""
-    nx, ny, nz = out.shape
-    for x in prange(nx):
-        for y in range(ny):
-            for z in range(nz):
-                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 0, x, y, z)
+    n0, n1, n2 = out.shape
+    for x in prange(n0):
+        for y in range(n1):
+            for z in range(n2):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx, out, 0, x, y, z)
 
 
 @njit(cache=True, parallel=True)
-def _stress_apply_y_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
+def _stress_apply_y_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx):
     """The same on the y faces (Ua, Ub, Uc = v, u, w; Eab, Eac = μ on the xy, yz edges)."""
-    nx, ny, nz = out.shape
-    for x in prange(nx):
-        for y in range(ny):
-            for z in range(nz):
-                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 1, x, y, z)
+    n0, n1, n2 = out.shape
+    for x in prange(n0):
+        for y in range(n1):
+            for z in range(n2):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx, out, 1, x, y, z)
 
 
 @njit(cache=True, parallel=True)
-def _stress_apply_z_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h):
+def _stress_apply_z_kernel(out, Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx):
     """The same on the z faces (Ua, Ub, Uc = w, u, v; Eab, Eac = μ on the xz, yz edges). The innermost loop
     runs along z, the faces' own axis: its two wall faces are done apart, so that the loop over the others
     has no test on z (with it in the loop this kernel took 2× the time of the x faces' kernel; the same
     operations either way)."""
-    nx, ny, nz = out.shape
-    for x in prange(nx):
-        for y in range(ny):
+    n0, n1, n2 = out.shape
+    for x in prange(n0):
+        for y in range(n1):
             out[x, y, 0] = diag[x, y, 0] * Ua[x, y, 0]
-            out[x, y, nz - 1] = diag[x, y, nz - 1] * Ua[x, y, nz - 1]
-            for z in range(1, nz - 1):
-                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_h, out, 2, x, y, z, True)
+            out[x, y, n2 - 1] = diag[x, y, n2 - 1] * Ua[x, y, n2 - 1]
+            for z in range(1, n2 - 1):
+                _stress_face(Ua, Ub, Uc, mu, Eab, Eac, diag, inv_dx, out, 2, x, y, z, True)
 
 
 @njit(cache=True, parallel=True)
-def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_h2, out):
+def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_dx2, out):
     """The diagonal of stress_apply's operator (for the line preconditioner) in component a's frame (the
     arrays are transposed views, FRAMES[a]; built once a step, so not worth stress_apply's memory-order
     kernels: 0.9 % of a 5 µm flow run)."""
@@ -195,13 +195,13 @@ def _stress_diagonal_kernel(mu, Eab, Eac, diag, inv_h2, out):
             for k in range(n2):
                 d = diag[i, j, k]
                 if 0 < i < n0:
-                    d += 2.0 * (mu[i, j, k] + mu[i - 1, j, k]) * inv_h2
+                    d += 2.0 * (mu[i, j, k] + mu[i - 1, j, k]) * inv_dx2
                     if n1 > 1:
-                        d += Eab[i, j + 1, k] * (1.0 if j + 1 < n1 else 2.0) * inv_h2
-                        d += Eab[i, j, k] * (1.0 if j > 0 else 2.0) * inv_h2
+                        d += Eab[i, j + 1, k] * (1.0 if j + 1 < n1 else 2.0) * inv_dx2
+                        d += Eab[i, j, k] * (1.0 if j > 0 else 2.0) * inv_dx2
                     if n2 > 1:
-                        d += Eac[i, j, k + 1] * (1.0 if k + 1 < n2 else 2.0) * inv_h2
-                        d += Eac[i, j, k] * (1.0 if k > 0 else 2.0) * inv_h2
+                        d += Eac[i, j, k + 1] * (1.0 if k + 1 < n2 else 2.0) * inv_dx2
+                        d += Eac[i, j, k] * (1.0 if k > 0 else 2.0) * inv_dx2
                 out[i, j, k] = d
 
 
@@ -234,7 +234,7 @@ _cg_advance_serial = serial_copy(_cg_advance)
 # kept in arrays of the component's shape.
 
 @njit(cache=True, parallel=True)
-def _line_factor_kernel(mu, dg, inv_h2, cp, inv_m, lo_inv_m):
+def _line_factor_kernel(mu, dg, inv_dx2, cp, inv_m, lo_inv_m):
     """The Thomas factors of every line along axis 1 (faces 0 … n1 − 1, the ends walls; mu: the n1 − 1
     cells between them; dg: the operator's diagonal): 1/m_i, c_i/m_i and −a_i/m_i with m_i the pivot.
     Frame views (LINE_ORDER): the x faces as (y, x, z), the y faces as they are, the z faces as (x, z, y)."""
@@ -245,8 +245,8 @@ def _line_factor_kernel(mu, dg, inv_h2, cp, inv_m, lo_inv_m):
             cp[p, 0, k] = 0.0
         for i in range(1, last):
             for k in range(n2):
-                lo = 2.0 * mu[p, i - 1, k] * inv_h2 if i > 1 else 0.0
-                up = 2.0 * mu[p, i, k] * inv_h2 if i < last - 1 else 0.0
+                lo = 2.0 * mu[p, i - 1, k] * inv_dx2 if i > 1 else 0.0
+                up = 2.0 * mu[p, i, k] * inv_dx2 if i < last - 1 else 0.0
                 w = 1.0 / (dg[p, i, k] + lo * cp[p, i - 1, k])
                 inv_m[p, i, k] = w
                 cp[p, i, k] = -up * w
@@ -290,10 +290,10 @@ class ViscousSolve:
     """(ρ_f/Δt + D_f) u − ∇·(μ(∇u + ∇uᵀ)) = r for the three face components, by CG preconditioned with
     exact solves along each component's own axis (the line kernels above).
 
-    mu: cell viscosity [Pa s]; diag: the three face arrays ρ_f/Δt + D_f [kg m⁻³ s⁻¹]; h: cell size [m]."""
+    mu: cell viscosity [Pa s]; diag: the three face arrays ρ_f/Δt + D_f [kg m⁻³ s⁻¹]; dx: cell size [m]."""
 
-    def __init__(self, mu: np.ndarray, diag: tuple[np.ndarray, ...], h: float):
-        self.mu, self.diag, self.h = mu, diag, h
+    def __init__(self, mu: np.ndarray, diag: tuple[np.ndarray, ...], dx: float):
+        self.mu, self.diag, self.dx = mu, diag, dx
         self.E = edge_viscosities(mu)
         self.full_diag = []
         for a in range(3):
@@ -301,12 +301,12 @@ class ViscousSolve:
             out = np.empty_like(diag[a])
             stress_diagonal(mu.transpose(FRAMES[a]), _edge(self.E, a, b).transpose(FRAMES[a]),
                             _edge(self.E, a, c).transpose(FRAMES[a]), diag[a].transpose(FRAMES[a]),
-                            1.0 / h ** 2, out.transpose(FRAMES[a]))
+                            1.0 / dx ** 2, out.transpose(FRAMES[a]))
             self.full_diag.append(out)
         self.factors = []                  # per component: cp, 1/m, lo/m as the line kernels' views
         for a, order in enumerate(LINE_ORDER):
             views = tuple(np.empty_like(diag[a]).transpose(order) for _ in range(3))
-            _line_factor(mu.transpose(order), self.full_diag[a].transpose(order), 1.0 / h ** 2, *views)
+            _line_factor(mu.transpose(order), self.full_diag[a].transpose(order), 1.0 / dx ** 2, *views)
             self.factors.append(views)
         self.iterations = 0
 
@@ -315,7 +315,7 @@ class ViscousSolve:
         for a in range(3):
             _, b, c = FRAMES[a]
             stress_apply[a](out[a], U[a], U[b], U[c], self.mu, _edge(self.E, a, b), _edge(self.E, a, c),
-                            self.diag[a], 1.0 / self.h)
+                            self.diag[a], 1.0 / self.dx)
 
     def precondition(self, r: tuple[np.ndarray, ...], z: tuple[np.ndarray, ...]) -> None:
         """z = M⁻¹ r: each component's tridiagonal lines along its own axis, solved exactly."""
@@ -329,8 +329,8 @@ class ViscousSolve:
         updates of each iteration run fused, one pass per component (numpy's separate temporaries cost as
         much as the operator on a small box)."""
         big = sum(x.size for x in U) >= PARALLEL_MIN_FACES
-        advance, direction, dot = (_cg_advance, _direction, _dot) if big else \
-            (_cg_advance_serial, _direction_serial, _dot_serial)
+        advance, direction, dot = (_cg_advance, cg_direction, dot_product) if big else \
+            (_cg_advance_serial, cg_direction_serial, dot_product_serial)
         self.iterations = 0
         Z = tuple(np.empty_like(x) for x in U)
         self.precondition(rhs, Z)

@@ -16,7 +16,8 @@ Why split PLIC and not the paper's isoAdvector: on a uniform Cartesian grid the 
 the volume balance, bounded by construction, and its reversed-vortex errors are published (Basilisk,
 VALIDATION.md); isoAdvector's advantages are for unstructured meshes.
 
-Velocities live on the faces of the MAC grid: u (nx+1, ny, nz), v (nx, ny+1, nz), w (nx, ny, nz+1).
+Velocities live on the faces of the MAC grid: the velocity along axis a on the
+a-faces, shapes (n0+1, n1, n2), (n0, n1+1, n2), (n0, n1, n2+1) in the arrays' axis order (axis 0 is z in the melt stage).
 """
 
 from __future__ import annotations
@@ -37,10 +38,10 @@ MAX_SWEEP_COURANT = 0.5
 def _reconstruct_kernel(f, m, alpha):
     """PLIC plane (m, α) of every cut cell; m[...] = 0 marks a cell advected as uniform. The threads share
     the y planes: the cut cells of a plate lie in a few z planes (axis 0 of the melt stage's arrays)."""
-    nx, ny, nz = f.shape
-    for j in prange(ny):
-        for i in range(nx):
-            for k in range(nz):
+    n0, n1, n2 = f.shape
+    for j in prange(n1):
+        for i in range(n0):
+            for k in range(n2):
                 c = f[i, j, k]
                 if c <= PURE or c >= 1.0 - PURE:
                     m[i, j, k, 0] = 0.0
@@ -58,7 +59,7 @@ def _reconstruct_kernel(f, m, alpha):
 def _sweep_kernel(f, c, U, axis, r, m, alpha, flux):
     """One split sweep along axis with face velocities U and r = Δt/Δx; f updated in place (the face
     fluxes first, then the cells: each loop writes only its own face or cell)."""
-    nx, ny, nz = f.shape
+    n0, n1, n2 = f.shape
     n_ax = f.shape[axis]
     for i0 in prange(U.shape[0]):
         i = np.int64(i0)                   # signed, like j and k: (i, j, k)[axis] and q − 1 below
@@ -88,9 +89,9 @@ def _sweep_kernel(f, c, U, axis, r, m, alpha, flux):
                 else:
                     frac = segment_fraction(mx, my, mz, alpha[ci, cj, ck], axis, 0.0, -s)
                 flux[i, j, k] = frac * s
-    for i in prange(nx):
-        for j in range(ny):
-            for k in range(nz):
+    for i in prange(n0):
+        for j in range(n1):
+            for k in range(n2):
                 if axis == 0:
                     df = flux[i + 1, j, k] - flux[i, j, k]
                     du = U[i + 1, j, k] - U[i, j, k]
@@ -112,7 +113,7 @@ class VOFAdvection:
 
     def __init__(self, shape: tuple[int, int, int], spacing: tuple[float, float, float]):
         self.shape = tuple(int(n) for n in shape)
-        self.spacing = tuple(float(h) for h in spacing)
+        self.spacing = tuple(float(dx) for dx in spacing)
         self.m = np.zeros(self.shape + (3,))
         self.alpha = np.zeros(self.shape)
         self.fluxes = [np.zeros(tuple(n + (a == d) for a, n in enumerate(self.shape))) for d in range(3)]
@@ -120,7 +121,7 @@ class VOFAdvection:
 
     def max_sweep_courant(self, u, v, w, dt: float) -> float:
         """Largest |U| Δt / Δx over the three directions."""
-        return max(float(np.abs(U).max()) * dt / h if U.size else 0.0 for U, h in zip((u, v, w), self.spacing))
+        return max(float(np.abs(U).max()) * dt / dx if U.size else 0.0 for U, dx in zip((u, v, w), self.spacing))
 
     def step(self, f: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float,
              after_sweep=None) -> None:

@@ -79,7 +79,7 @@ STATE_FIELDS: tuple[StateField, ...] = (
     _field("alpha1", CELLS, "1", "metal volume fraction α1", lambda m: m.alpha),
     _field("eps_p", CELLS, "1", "particle void fraction ε_p (paper: 1 outside DEM particles)", lambda m: m.eps_p),
     _field("state_T", CELLS, "K", "temperature at simulated_time_s (restart state)", lambda m: m.T),
-    _field("state_h", CELLS, "J m-3", "volumetric enthalpy at simulated_time_s (restart state)", lambda m: m.h),
+    _field("state_h", CELLS, "J m-3", "volumetric enthalpy at simulated_time_s (restart state)", lambda m: m.enthalpy),
     _field("state_w", ("z_face", "y", "x"), "m s-1", "vertical velocity w on the z faces (restart state)",
            lambda m: m.flow.state.U[0], has_flow),
     _field("state_v", ("z", "y_face", "x"), "m s-1", "velocity v on the y faces (restart state)",

@@ -29,7 +29,7 @@ STATIC_SUBCELLS = 16
 SUPERHEAT_K = 500.0
 
 
-def capillary_solver(material: str, h: float, curvature_of=curvature, pressure_tol: float = PRESSURE_TOL,
+def capillary_solver(material: str, dx: float, curvature_of=curvature, pressure_tol: float = PRESSURE_TOL,
                       viscosity_Pa_s: float | None = None, marangoni: bool = False):
     """A FlowSolver with momentum advection and surface tension (and Marangoni stress when asked) for a
     fully molten metal of constant viscosity (default: the material's at the liquidus)."""
@@ -42,7 +42,7 @@ def capillary_solver(material: str, h: float, curvature_of=curvature, pressure_t
                            recoil_of_T=lambda T: np.zeros_like(T), K_c=1.0, C_k=1.0)
     terms = FlowTerms(advection=True, surface_tension=True, marangoni=marangoni, recoil=False, darcy=False,
                       gravity=False)
-    return FlowSolver(props, terms, h, pressure_tol=pressure_tol, curvature_of=curvature_of), mat
+    return FlowSolver(props, terms, dx, pressure_tol=pressure_tol, curvature_of=curvature_of), mat
 
 
 def droplet_velocity(f: np.ndarray, U) -> float:
@@ -61,19 +61,19 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     left, the volume error and the cost.
     exact_curvature puts κ = 2/R in every cut cell instead of the height-function estimate (isolates the
     force balance from the curvature error)."""
-    h, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
+    dx, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
 
     def exact(f, h_, kappa):
         missing = curvature(f, h_, kappa)
         kappa[~np.isnan(kappa)] = 2.0 / R
         return missing
-    solver, mat = capillary_solver(material, h, exact if exact_curvature else curvature)
+    solver, mat = capillary_solver(material, dx, exact if exact_curvature else curvature)
     sigma = solver.props.sigma
     N = int(round(box_diameters * D_um / dx_um))
-    x = (np.arange(N) + 0.5) * h
-    c = tuple((0.5 * N + o) * h for o in CENTRE_OFFSET_CELLS)
+    x = (np.arange(N) + 0.5) * dx
+    c = tuple((0.5 * N + o) * dx for o in CENTRE_OFFSET_CELLS)
     r_of = lambda X, Y, Z: np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2)  # noqa: E731
-    f = volume_fraction_of(lambda X, Y, Z: R - r_of(X, Y, Z), STATIC_SUBCELLS, x, x, x, h, h, h)
+    f = volume_fraction_of(lambda X, Y, Z: R - r_of(X, Y, Z), STATIC_SUBCELLS, x, x, x, dx, dx, dx)
     vol0 = f.sum()
     T = np.full(f.shape, mat.liquidus_K + SUPERHEAT_K)
     st = FlowState.zeros(f.shape)
@@ -93,7 +93,7 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     iters, max_div, drift, history = seen["iters"], seen["max_div"], seen["drift"], seen["history"]
     X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
     r = r_of(X, Y, Z)
-    dp = float(st.p[r < R - 2 * h].mean() - st.p[r > R + 2 * h].mean())
+    dp = float(st.p[r < R - 2 * dx].mean() - st.p[r > R + 2 * dx].mean())
     return {"laplace_Pa": dp, "laplace_exact_Pa": 2 * sigma / R, "laplace_rel_error": dp / (2 * sigma / R) - 1,
             "max_velocity_m_per_s": max(history), "max_drift_m_per_s": drift, "volume_rel_error": float(abs(f.sum() - vol0) / vol0),
             "max_divergence_per_s": max_div, "steps": steps, "dt_s": t_end / steps,
@@ -114,18 +114,18 @@ def oscillating_droplet(D_um: float = 40.0, dx_um: float = 2.5, amplitude: float
     and run by the melt-pool FlowSolver (surface tension only, no gravity): the period of the oscillation of
     its z-extent, from the first two maxima of the deviation of ⟨z²⟩ − ⟨x²⟩, against Rayleigh/Lamb,
     ω² = l(l − 1)(l + 2) σ/(ρ R³) = 8σ/(ρR³) for a drop in a void."""
-    h, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
-    solver, mat = capillary_solver(material, h, pressure_tol=OSCILLATION_PRESSURE_TOL)
+    dx, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
+    solver, mat = capillary_solver(material, dx, pressure_tol=OSCILLATION_PRESSURE_TOL)
     rho1, sigma = solver.props.rho1, solver.props.sigma
     N = int(round(box_diameters * D_um / dx_um))
-    x = (np.arange(N) + 0.5) * h
-    c = tuple((0.5 * N + o) * h for o in CENTRE_OFFSET_CELLS)
+    x = (np.arange(N) + 0.5) * dx
+    c = tuple((0.5 * N + o) * dx for o in CENTRE_OFFSET_CELLS)
 
     def phi(X, Y, Z):
-        r = np.maximum(np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2), 1e-3 * h)  # cos θ at r → 0
+        r = np.maximum(np.sqrt((X - c[0]) ** 2 + (Y - c[1]) ** 2 + (Z - c[2]) ** 2), 1e-3 * dx)  # cos θ at r → 0
         mu = (Z - c[2]) / r
         return R * (1 + amplitude * 0.5 * (3 * mu ** 2 - 1)) - r
-    f = volume_fraction_of(phi, OSCILLATION_SUBCELLS, x, x, x, h, h, h)
+    f = volume_fraction_of(phi, OSCILLATION_SUBCELLS, x, x, x, dx, dx, dx)
     st = FlowState.zeros(f.shape)
     T = np.full(f.shape, mat.liquidus_K + SUPERHEAT_K)     # molten, isothermal: no Marangoni
     solver.balance_pressure(st, f, T)
@@ -176,16 +176,16 @@ def marangoni_layer(depth_um: float = 20.0, grad_T_K_per_m: float = 2e4, viscosi
     3τ/(2d) that a slight tilt of the surface sets up. A viscous liquid (μ = 0.05 Pa s by default; Re ~ 1e-3)
     keeps the settling time within reach. Returns the profile at mid-box against the solution."""
     from ..analytic import marangoni_lubrication
-    d, h = depth_um * 1e-6, depth_um * 1e-6 / LAYER_CELLS
+    d, dx = depth_um * 1e-6, depth_um * 1e-6 / LAYER_CELLS
     nz, nx = LAYER_CELLS * (1 + LAYER_GAS_DEPTHS), LAYER_CELLS * LAYER_LENGTH_DEPTHS
-    solver, mat = capillary_solver(material, h, viscosity_Pa_s=viscosity_Pa_s, marangoni=True)
+    solver, mat = capillary_solver(material, dx, viscosity_Pa_s=viscosity_Pa_s, marangoni=True)
     rho1, sigma, dsdT = solver.props.rho1, solver.props.sigma, solver.props.dsigma_dT
     f = np.zeros((nz, 1, nx))                               # (z, y, x) as in the melt stage
     f[:LAYER_CELLS] = 1.0
-    x = (np.arange(nx) + 0.5) * h
+    x = (np.arange(nx) + 0.5) * dx
     T = np.broadcast_to(mat.liquidus_K + SUPERHEAT_K + grad_T_K_per_m * (x - x.mean()), f.shape).copy()
     tau = dsdT * grad_T_K_per_m
-    L = nx * h
+    L = nx * dx
     t_visc = rho1 * d * d / viscosity_Pa_s
     t_level = 3 * viscosity_Pa_s * (L / math.pi) ** 4 / (sigma * d ** 3)   # slowest capillary levelling mode
     t_end = LAYER_SETTLING_TIMES * max(t_visc, t_level)
@@ -195,7 +195,7 @@ def marangoni_layer(depth_um: float = 20.0, grad_T_K_per_m: float = 2e4, viscosi
     t0 = time.perf_counter()
     _, steps = march(t_end, lambda t: STEP_SAFETY * solver.stable_dt(st), lambda t, dt: solver.step(st, f, T, dt))
     u = st.U[2][:LAYER_CELLS, 0, nx // 2]                   # x-velocity on the mid-box faces, metal rows
-    z = (np.arange(LAYER_CELLS) + 0.5) * h
+    z = (np.arange(LAYER_CELLS) + 0.5) * dx
     exact = marangoni_lubrication(z, depth=d, stress=tau, viscosity=viscosity_Pa_s)
     scale = abs(tau) * d / (4 * viscosity_Pa_s)
     return {"z_m": z, "u_m_per_s": u, "u_exact_m_per_s": exact, "surface_speed_exact_m_per_s": scale,

@@ -24,7 +24,7 @@ class FixedCells:
             raise ValueError("fixed cells are for verification cases without flow")
         self.conduction = model.conduction
         self.idx = np.flatnonzero(mask.ravel())
-        self.h0 = model.h.ravel()[self.idx].copy()
+        self.h0 = model.enthalpy.ravel()[self.idx].copy()
         self.T0 = model.T.ravel()[self.idx].copy()
 
     def limits(self) -> dict[str, float]:
