@@ -145,8 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("melt", help="run the melt stage of a scene", description=
                        "Run the melting model of a scene on a bare plate: the thermal model, and with physics.flow also "
                        "the melt-pool flow (surface tension, Marangoni, recoil, Darcy). Writes snapshots every "
-                       "numerics.checkpoint_every_us, the final state and a diagnostics time series to OUT; "
-                       "resumes from OUT's .restart.nc when one with the same config exists.")
+                       "numerics.checkpoint_every_us (appended to OUT's .snapshots.nc while it runs), the final state and a "
+                       "diagnostics time series to OUT; resumes from OUT's .restart.nc when one with the same config "
+                       "exists.")
     s.add_argument("config", help="scene YAML (see config/README.md)")
     s.add_argument("--in", dest="start", help="start from the state_T field of this checkpoint")
     _output_args(s)

@@ -26,16 +26,18 @@ __all__ = ["MeltModel", "Tally", "table_step"]
 class MeltModel:
     """Melting of one scene on a grid: a MeltState and the ordered list of operators that advance it.
 
-    ``step(dt)`` applies the operators in this order (paper §2.3; steps marked — are not built in this
-    version); an operator whose term is off is not in the list:
+    ``step(dt)`` applies the operators in this order; [§2.3 (n)] is the paper's solution step it carries out
+    (steps marked — are not built in this version); an operator whose term is off is not in the list:
 
-    1. — DEM step and particle melting (Eq. 1, 5; physics.powder)
-    2. ``laser``: source S1 at tⁿ from Tⁿ (Eq. 12–13) into the enthalpy
-    3. ``surface_losses``: convection, radiation, evaporation at Tⁿ (Eq. 11), the ones switched on
-    4. ``conduction``: conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11)
+    1. — particles: fluid force (Eq. 5) and DEM motion (Eq. 1), particle melting and its void fraction
+       turned into melt [§2.3 (2), (3), (7)]; the IB velocity correction [§2.3 (8)] (physics.powder)
+    2. ``laser``: source S1 at tⁿ from Tⁿ (Eq. 12–13) into the enthalpy [§2.3 (4)]
+    3. ``surface_losses``: convection, radiation, evaporation at Tⁿ (Eq. 11), the ones switched on [§2.3 (4)]
+    4. ``conduction``: conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11) [§2.3 (4)]
     5. ``flow`` (physics.flow): Navier–Stokes on the active region with the active surface terms, VOF
        advection of α1 and advection of the enthalpy and the momentum with the same fluxes (Eq. 6, 8, 10,
-       11; flow/melt_flow.py, order in flow/solver.py); no flow step runs while nothing is molten
+       11; flow/melt_flow.py, order in flow/solver.py) [§2.3 (5), (6), (8b); one projection, no PISO
+       loop (9)]; no flow step runs while nothing is molten
     6. ``escaped_metal`` (flow.lid = absorbing or flow.vaporize_above_K): metal in the top layer of cells
        leaves the domain (flow/lid.py), metal above the vapour limit leaves as vapour (flow/vapour.py)
 

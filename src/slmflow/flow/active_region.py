@@ -1,4 +1,4 @@
-"""The active region of the melt-pool flow (issue 3 §2, "flow is solved only where there is melt"): the
+"""The active region of the melt-pool flow ("flow only where there is melt"): the
 bounding box of the metal cells that are molten or within a margin of the solidus, grown by a band of
 cells on every side and clipped to the domain. Outside it the velocity is zero and only the thermal
 equation runs; while nothing is molten there is no box and no flow step runs at all.

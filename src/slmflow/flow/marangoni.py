@@ -9,7 +9,7 @@ the tangential part of the temperature gradient on the interface, spread over th
 The stress acts on a liquid surface only: it is multiplied by the cell's melt fraction f_m(T) (the
 error-function law under Eq. 8). The paper leaves that to the Darcy term; without the factor, a solid
 surface with a steep temperature gradient is driven at (dσ/dT)∇T/(Δx K_c/C_k) ≈ 1e-3 m/s however solid
-it is, which the Darcy test of issue 3 (|u| ≤ 1e-8 m/s in a solid) excludes. A constant dσ/dT is used
+it is, which the Darcy test (|u| ≤ 1e-8 m/s in a solid, tests/physics) excludes. A constant dσ/dT is used
 (Eq. 9 above the liquidus; below it the melt-fraction factor vanishes anyway).
 """
 

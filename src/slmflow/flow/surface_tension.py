@@ -10,7 +10,7 @@ force by the face density ratio).
 
 Momentum (remove_net_force): surface tension and Marangoni stress are internal forces of a closed interface,
 ∮ (σκn + ∇_sσ) dA = 0, so they cannot move a free body of metal as a whole. The discrete CSF breaks that
-where κ is not uniform: on the static D = 40 µm droplet of issue 3 the height-function curvature leaves a net
+where κ is not uniform: on the static D = 40 µm droplet (verification/capillary.py) the height-function curvature leaves a net
 force of ~2e-4 of Σ|f_σ|, ~500 m/s² on the droplet, which drifted at 2.2e-2 m/s after 20 µs. For every
 connected body of metal that does not touch the box's walls (a droplet, spatter) the net capillary force is
 removed as a uniform acceleration of the body (force ∝ ρ_f on its faces), which leaves its internal force

@@ -1,4 +1,4 @@
-"""Capillary verification cases (VALIDATION.md, issue 3 §3), run by the melt-pool FlowSolver: the static
+"""Capillary verification cases (VALIDATION.md), run by the melt-pool FlowSolver: the static
 Ti-6Al-4V droplet and the l = 2 oscillating droplet (surface tension the only force), and the thin-layer
 Marangoni return flow (surface tension and Marangoni stress); each run by driver.march.
 """
