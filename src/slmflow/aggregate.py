@@ -11,8 +11,15 @@ from .errors import InputError
 from .study import load_study
 
 MELT_POOL_COLUMNS = ["case", "power_W", "distribution", "flow", "width_um", "depth_um", "length_um",
-                     "width_depth_ratio", "height_change_um", "ripple_spacing_um", "ripple_amplitude_um", "peak_T_K",
-                     "energy_balance_error", "domain_bound", "wall_s", "cells", "steps"]
+                     "width_depth_ratio", "pool_steady", "height_change_um", "ra_um", "ripple_spacing_um",
+                     "ripple_amplitude_um", "peak_T_K", "energy_balance_error", "domain_bound", "wall_s", "cells", "steps"]
+#: Per section (metrics.surface_sections), after the case's swept parameters.
+SURFACE_COLUMNS = ["track", "offset_um", "y_um", "evaluation_length_um", "solidified_fraction", "d_m_um", "ra_um",
+                   "ripple_spacing_um", "ripple_amplitude_um", "continuity", "d_m_drift_um", "steady"]
+#: One row per case: the swept parameters, then these.
+SUMMARY_COLUMNS = ["width_um", "depth_um", "length_um", "width_depth_ratio", "pool_steady", "height_change_um",
+                   "ra_um", "ripple_spacing_um", "ripple_amplitude_um", "continuity", "track_width_um",
+                   "surface_steady", "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
 
 
 def read_metrics(f: Path) -> dict:
@@ -41,13 +48,51 @@ def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> 
             col = axis.split(".")[-1]
             if col not in row:
                 row[col] = value
-        for k in ("width_spread", "depth_spread", "length_spread", "cell_um", "hatch_um", "tracks", "ejected_volume_um3",
-                  "vaporized_volume_um3"):
+        for k in ("width_spread", "depth_spread", "length_spread", "width_drift", "depth_drift", "length_drift",
+                  "cell_um", "hatch_um", "tracks", "ejected_volume_um3", "vaporized_volume_um3"):
             row[k] = m.get(k)
         rows.append(row)
     df = pd.DataFrame(rows)
     extra = [c for c in df.columns if c not in MELT_POOL_COLUMNS]
     return df[MELT_POOL_COLUMNS + extra].sort_values(["distribution", "power_W", "case"]).reset_index(drop=True)
+
+
+def _case_rows(study_file: str | Path, metrics_files: list[str | Path]):
+    """(case id, its swept parameters as columns, its metrics) for each metrics.json file."""
+    study = load_study(study_file)
+    for f in metrics_files:
+        f = Path(f)
+        case_id = f.parents[1].name
+        params = {axis.split(".")[-1]: v for axis, v in study.case(case_id).overrides.items()}
+        yield case_id, params, read_metrics(f)
+
+
+def _need_sections(f, m: dict) -> list[dict]:
+    if "sections" not in m:
+        raise InputError(f"{f}: no surface sections (a metrics file of an older slmflow: rerun `slmflow metrics`)")
+    return m["sections"]
+
+
+def surface_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd.DataFrame:
+    """One row per case × section (metrics.surface_sections): the case's swept parameters (power,
+    distribution, hatch and any other axis) with the measures of that section."""
+    rows = []
+    for (case_id, params, m), f in zip(_case_rows(study_file, metrics_files), metrics_files):
+        for sec in _need_sections(f, m):
+            rows.append({"case": case_id, **params, "power_W": m.get("power_W"), "distribution": m.get("distribution"),
+                         "hatch_um": m.get("hatch_um"), **{k: sec.get(k) for k in SURFACE_COLUMNS}})
+    df = pd.DataFrame(rows)
+    return df.loc[:, ~df.columns.duplicated()].sort_values(["distribution", "power_W", "case", "track", "offset_um"]).reset_index(drop=True)
+
+
+def summary_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd.DataFrame:
+    """One row per case: its swept parameters, the pool, the centre section's surface, the flags."""
+    rows = []
+    for case_id, params, m in _case_rows(study_file, metrics_files):
+        rows.append({"case": case_id, **params, "power_W": m.get("power_W"), "distribution": m.get("distribution"),
+                     "hatch_um": m.get("hatch_um"), **{k: m.get(k) for k in SUMMARY_COLUMNS}})
+    df = pd.DataFrame(rows)
+    return df.loc[:, ~df.columns.duplicated()].sort_values(["distribution", "power_W", "case"]).reset_index(drop=True)
 
 
 def write_table(df: pd.DataFrame, out: str | Path) -> None:

@@ -43,7 +43,7 @@ def _cmd_melt(a):
 
 def _cmd_metrics(a):
     from .metrics import write_metrics
-    m = write_metrics(a.melt, a.out)
+    m = write_metrics(a.melt, a.out, a.surface)
     print(json.dumps({k: m[k] for k in ("width_um", "depth_um", "length_um", "peak_T_K", "energy_balance_error")}))
 
 
@@ -87,18 +87,15 @@ def _cmd_scene(a):
 
 
 def _cmd_table(a):
-    from .aggregate import melt_pool_table, write_table
-    write_table(melt_pool_table(a.study, a.metrics), a.out)
+    from .aggregate import melt_pool_table, summary_table, surface_table, write_table
+    make = {"melt-pool": melt_pool_table, "surface": surface_table, "summary": summary_table}[a.kind]
+    write_table(make(a.study, a.metrics), a.out)
 
 
 def _cmd_plot(a):
     from . import plots
-    if a.kind == "sections":
-        plots.melt_sections(a.input, a.out)
-    elif a.kind == "bed":
-        plots.powder_bed(a.input, a.out)
-    else:
-        plots.melt_pool_vs_power(a.input, a.out)
+    {"sections": plots.melt_sections, "bed": plots.powder_bed, "study": plots.melt_pool_vs_power,
+     "surface": plots.surface_map, "surface-study": plots.surface_vs_power}[a.kind](a.input, a.out)
 
 
 def _cmd_pack(a):
@@ -171,9 +168,11 @@ def build_parser() -> argparse.ArgumentParser:
     _output_args(s)
     s.set_defaults(func=_cmd_layer)
 
-    s = sub.add_parser("metrics", help="quasi-steady melt-pool size and energy balance of a melt checkpoint")
+    s = sub.add_parser("metrics", help="quasi-steady melt-pool size, energy balance and the solidified surface's "
+                       "measures (d_m, Ra, ripples) of a melt checkpoint")
     s.add_argument("melt", help="melt-stage netCDF checkpoint")
     s.add_argument("--out", required=True, help="output JSON")
+    s.add_argument("--surface", help="also write the solidified surface h(x, y) to this netCDF file")
     s.set_defaults(func=_cmd_metrics)
 
     s = sub.add_parser("validate", help="check a scene or study file and exit (0 valid, 2 invalid)")
@@ -190,8 +189,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_scene)
 
-    s = sub.add_parser("table", help="aggregate metrics JSON files of a study into a CSV table")
+    s = sub.add_parser("table", help="aggregate metrics JSON files of a study into a CSV table: melt-pool (one row a "
+                       "case), surface (one row a case and section), summary (one row a case)")
     s.add_argument("study")
+    s.add_argument("--kind", choices=["melt-pool", "surface", "summary"], default="melt-pool", help="which table")
     s.add_argument("metrics", nargs="+")
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_table)
@@ -201,8 +202,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_powder_table)
 
-    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, 'study' from a table, 'bed' of a pack/layer checkpoint")
-    s.add_argument("kind", choices=["sections", "study", "bed"])
+    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, 'surface' of a surface.nc, 'study' from "
+                       "a melt-pool table, 'surface-study' from a surface table, 'bed' of a pack/layer checkpoint")
+    s.add_argument("kind", choices=["sections", "surface", "study", "surface-study", "bed"])
     s.add_argument("input")
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_plot)

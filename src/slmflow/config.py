@@ -162,6 +162,25 @@ class Numerics(_Section):
                                     "smallest stable limit of the active terms × cfl; null = the limits alone")
 
 
+class SurfaceSettings(_Section):
+    """Where and how the solidified surface is measured (metrics/surface.py; paper §3.3, Fig. 6–7)."""
+
+    section_offsets_um: list[float] = Field([0.0], description="longitudinal sections: offsets of the profiles from each "
+                                            "track's centre line along y [µm] (the paper's Fig. 6a: −50, 0, 50 for its "
+                                            "400 µm wide domain)")
+    section_offsets_DL: list[float] | None = Field(None, description="the same as fractions of the beam diameter D_L "
+                                                   "(replaces section_offsets_um when given) [-]")
+    trim_start_DL: float = Field(0.5, ge=0, description="the start transient cut off each section: this many beam "
+                                 "diameters after the track's start [-]")
+    trim_end_DL: float = Field(0.5, ge=0, description="the end transient cut off: this many beam diameters before the "
+                               "track's end; columns whose surface is still above the solidus at the end are left out "
+                               "too (not yet solidified) [-]")
+    steady_tolerance: float = Field(0.05, gt=0, description="a measure is steady over its window when the means of the "
+                                    "window's two halves differ by at most this fraction of its mean [-]")
+    track_threshold_um: float = Field(5.0, gt=0, description="powder tracks: the track is present where its surface stands "
+                                      "at least this far above the substrate top (continuity, width) [µm]")
+
+
 class Scene(_Section):
     """One simulation: material + domain + laser + scan + physics + numerics."""
 
@@ -173,6 +192,8 @@ class Scene(_Section):
     environment: Environment = Environment()
     flow: Flow = Flow()
     numerics: Numerics
+    surface: SurfaceSettings = Field(default_factory=SurfaceSettings, description="where and how the solidified "
+                                     "surface is measured (metrics)")
     powder: "PowderSettings | None" = Field(None, description="the build's powder settings, shared with the pack and "
                                            "layer stages (a study copies its powder section here); used by the melt "
                                            "stage with physics.powder")

@@ -1,5 +1,7 @@
 """Figures: per case, a top view of T with the liquidus contour, the longitudinal section A–A and the
-cross-section B–B (as the paper's Fig. 2); per study, melt-pool size against power per distribution."""
+cross-section B–B (as the paper's Fig. 2), and the solidified surface h(x, y) with its sections and their
+profiles (Fig. 5–6); per study, melt-pool size against power per distribution, and d_m and Ra against power
+per distribution at each section (Fig. 7). Every figure names its case's parameters."""
 
 from __future__ import annotations
 
@@ -24,6 +26,18 @@ def _save(fig, out: str | Path) -> None:
     fig.savefig(tmp, dpi=120, bbox_inches="tight", format=out.suffix.lstrip("."))
     plt.close(fig)
     tmp.replace(out)
+
+
+def case_label(scene) -> str:
+    """The parameters that make a case, for a figure's title: power, distribution, physics, cell size."""
+    ph = scene.physics
+    physics = "flow" + (" + recoil" if ph.recoil else "") if ph.flow else "conduction only"
+    return (f"{scene.laser.power_W:g} W {scene.laser.distribution}, {physics}, Δx = {scene.domain.cell_um:g} µm, "
+            f"{scene.laser.speed_m_per_s:g} m/s")
+
+
+def _flow_label(v) -> str:
+    return "with flow" if str(v).lower() == "true" else "conduction only"
 
 
 def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
@@ -56,6 +70,8 @@ def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
         ax.set_ylabel(yl)
         ax.set_title(f"{title}, t = {ds['time'].values[it] * 1e6:.0f} µs")
     fig.colorbar(im, ax=axs, label="T [K] (liquidus contour white)", shrink=0.6)
+    from .metrics import scene_of
+    fig.suptitle(case_label(scene_of(ds)), fontsize=9)
     _save(fig, out)
 
 
@@ -79,14 +95,84 @@ def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
     groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
     for key, g in df.groupby(groups):
         g = g.sort_values("power_W")
-        label = " ".join(str(k) for k in (key if isinstance(key, tuple) else (key,)))
+        key = key if isinstance(key, tuple) else (key,)
+        label = key[0] + (f", {_flow_label(key[1])}" if len(key) > 1 else "")
         for ax, col in zip(axs, ("width_um", "depth_um", "length_um")):
             ax.plot(g["power_W"], g[col], "o-", label=label)
     for ax, col in zip(axs, ("width [µm]", "depth [µm]", "length [µm]")):
         ax.set_xlabel("laser power [W]")
         ax.set_ylabel(col)
         ax.grid(alpha=0.3)
-    axs[0].legend()
+    axs[0].legend(title="distribution, physics", fontsize=8)
+    fig.suptitle("quasi-steady melt pool (liquidus) against laser power", fontsize=9)
+    _save(fig, out)
+
+
+def surface_map(surface_nc: str | Path, out: str | Path) -> None:
+    """Top view of the solidified surface h(x, y) above the substrate top with its sections marked, and the
+    sections' profiles over their evaluation windows (metrics.surface_sections)."""
+    from .metrics import scene_of, section_offsets_m
+    ds = read_checkpoint(surface_nc, "surface", require=("surface_height",))
+    scene = scene_of(ds)
+    h = ds["surface_height"].values * 1e6
+    x, y = ds["x"].values * 1e6, ds["y"].values * 1e6
+    fig, axs = plt.subplots(2, 1, figsize=(7.5, 6.5), constrained_layout=True)
+    im = axs[0].pcolormesh(x, y, h, shading="nearest", cmap="viridis")
+    fig.colorbar(im, ax=axs[0], label="surface height above the substrate top [µm]")
+    sc = scene.scan
+    for track in range(sc.tracks):
+        for off in section_offsets_m(scene):
+            yc = sc.start_um[1] + track * sc.hatch_um + off * 1e6
+            j = int(np.clip(np.floor(yc / scene.domain.cell_um), 0, y.size - 1))
+            axs[0].axhline(y[j], color="w", lw=0.8, ls="--")
+            axs[1].plot(x, h[j], lw=1.0,
+                        label=f"track {track + 1}, y = {y[j]:.0f} µm ({off * 1e6:+.0f} µm)")
+    axs[0].set_aspect("equal")
+    axs[0].set_xlabel("x [µm]")
+    axs[0].set_ylabel("y [µm]")
+    axs[0].set_title("solidified surface, sections dashed", fontsize=9)
+    axs[1].set_xlabel("x [µm]")
+    axs[1].set_ylabel("height above the substrate top [µm]")
+    axs[1].grid(alpha=0.3)
+    axs[1].legend(fontsize=7)
+    fig.suptitle(f"{case_label(scene)}, t = {float(ds.attrs['simulated_time_s']) * 1e6:.0f} µs", fontsize=9)
+    _save(fig, out)
+
+
+def surface_vs_power(surface_csv: str | Path, out: str | Path) -> None:
+    """d_m and Ra against laser power, one line per distribution (and physics), one column per section offset
+    of the first track (the paper's Fig. 7 layout)."""
+    try:
+        df = pd.read_csv(surface_csv)
+    except FileNotFoundError:
+        raise InputError(f"{surface_csv}: no such table") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{surface_csv}: not a CSV table ({exc.__class__.__name__})") from None
+    need = ["power_W", "distribution", "track", "offset_um", "d_m_um", "ra_um"]
+    missing = [c for c in need if c not in df]
+    if missing:
+        raise InputError(f"{surface_csv}: not a surface table (no column {', '.join(missing)}; write one with "
+                         f"`slmflow table --kind surface`)")
+    df = df[df["track"] == 0]
+    offsets = sorted(df["offset_um"].unique())
+    fig, axs = plt.subplots(2, len(offsets), figsize=(3.6 * len(offsets) + 1, 5.5), squeeze=False, constrained_layout=True)
+    groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
+    for c, off in enumerate(offsets):
+        sub = df[df["offset_um"] == off]
+        for key, g in sub.groupby(groups):
+            key = key if isinstance(key, tuple) else (key,)
+            label = key[0] + (f", {_flow_label(key[1])}" if len(key) > 1 else "")
+            g = g.sort_values("power_W")
+            axs[0, c].plot(g["power_W"], g["d_m_um"], "o-", label=label)
+            axs[1, c].plot(g["power_W"], g["ra_um"], "o-", label=label)
+        axs[0, c].set_title(f"section at {off:+g} µm from the centre line", fontsize=9)
+        axs[0, c].set_ylabel("d_m: mean height above the substrate [µm]")
+        axs[1, c].set_ylabel("Ra about the mean line [µm]")
+        for r in range(2):
+            axs[r, c].set_xlabel("laser power [W]")
+            axs[r, c].grid(alpha=0.3)
+    axs[0, 0].legend(title="distribution, physics", fontsize=8)
+    fig.suptitle("solidified surface against laser power (first track)", fontsize=9)
     _save(fig, out)
 
 

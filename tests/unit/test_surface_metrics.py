@@ -1,34 +1,42 @@
-"""Surface metrics of a solidified track (metrics.surface_metrics): a synthetic plate whose centre line
-carries a ripple of known spacing and amplitude on a raised track."""
+"""Surface metrics of a solidified track (metrics.surface_metrics) on a synthetic checkpoint, and the
+domain-bound flag."""
 
 import numpy as np
 import pytest
 import xarray as xr
 
 from slmflow.config import validate_scene
-from slmflow.laser import ScanPath
 
 
-def test_ripple_spacing_amplitude_and_height_change(small_scene_dict):
+def test_sections_of_a_synthetic_checkpoint(small_scene_dict):
+    """A plate raised by 6 µm and rippled (3 µm, 40 µm wavelength) along x, as VOF fractions: every section
+    (centre line and ±20 µm) reads d_m, the ripple's spacing and amplitude within 1 %; the window is the
+    track less half a beam diameter at each end."""
     from slmflow.metrics import surface_metrics
     small_scene_dict["domain"].update(size_um=[600, 160, 120], cell_um=2)
     small_scene_dict["laser"]["radius_um"] = 20
     small_scene_dict["scan"].update(start_um=[60, 80], length_um=480)
+    small_scene_dict["surface"] = {"section_offsets_um": [-20, 0, 20]}
     sc = validate_scene(small_scene_dict)
     nz, ny, nx = sc.domain.shape
     dx = sc.cell_m
-    x = (np.arange(nx) + 0.5) * dx
+    x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
     rise, amp, spacing = 6e-6, 3e-6, 40e-6
     height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
     height[:, :] += rise + amp * np.sin(2 * np.pi * x / spacing)
     z_top = (np.arange(nz) + 1) * dx
     alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)   # column metal = height
-    ds = xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x})
-    m = surface_metrics(ds, sc, ScanPath.from_scene(sc))
-    print(m)
-    assert m["height_change_um"] == pytest.approx(rise * 1e6, abs=0.3)
-    assert m["ripple_spacing_um"] == pytest.approx(spacing * 1e6, rel=0.1)
-    assert m["ripple_amplitude_um"] == pytest.approx(amp / np.sqrt(2) * 1e6, rel=0.1)
+    ds = xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y})
+    m = surface_metrics(ds, sc)
+    assert len(m["sections"]) == 3 and [r["offset_um"] for r in m["sections"]] == [-20, 0, 20]
+    for r in m["sections"]:
+        assert r["evaluation_length_um"] == pytest.approx(480 - 40, abs=2 * dx * 1e6)
+        assert r["d_m_um"] == pytest.approx(rise * 1e6, rel=0.01)
+        assert r["ripple_spacing_um"] == pytest.approx(spacing * 1e6, rel=0.01)
+        assert r["ripple_amplitude_um"] == pytest.approx(amp * 1e6, rel=0.01)
+        assert r["ra_um"] == pytest.approx(2 * amp / np.pi * 1e6, rel=0.03)     # 11 periods: the ends matter little
+        assert r["steady"] and np.isnan(r["continuity"])                      # a bare plate has no track to break
+    assert m["height_change_um"] == m["sections"][1]["d_m_um"]
 
 
 def test_domain_bound_flags_a_pool_at_the_sides_or_metal_at_the_lid(small_scene_dict):

@@ -63,6 +63,13 @@ def test_tiny_study_end_to_end(tmp_path):
     assert (df["width_um"] > 0).all() and (df["energy_balance_error"].abs() < 1e-6).all()
     assert (res / "figures" / "melt_pool_vs_power.png").stat().st_size > 1000
     assert all((res / c / "figures" / "sections.png").exists() for c in df["case"])
+    surf = pd.read_csv(res / "tables" / "surface.csv")              # one row per case × section (one section here)
+    assert len(surf) == 2 and {"d_m_um", "ra_um", "ripple_spacing_um", "continuity", "steady"} <= set(surf.columns)
+    summary = pd.read_csv(res / "tables" / "summary.csv")
+    assert len(summary) == 2 and {"pool_steady", "surface_steady", "ra_um"} <= set(summary.columns)
+    assert (res / "figures" / "surface_vs_power.png").stat().st_size > 1000
+    assert all((res / c / "figures" / "surface.png").exists() and (res / c / "layer00" / "surface.nc").exists()
+               for c in df["case"])
     assert list((res / "benchmarks").rglob("melt.tsv")) and list((res / "logs").rglob("melt.log"))
     r = snakemake("--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
                   "--config", f"study={DATA / 'tiny_study.yaml'}", "--report", tmp_path / "report.html")

@@ -34,3 +34,54 @@ rule melt_pool_figure:
         "../envs/slmflow.yaml"
     shell:
         "slmflow plot study {input} --out {output} > {log} 2>&1"
+
+
+rule surface_table:
+    input:
+        study=STUDY_FILE,
+        metrics=expand(f"{RESULTS}/{{case}}/layer00/metrics.json", case=CASES),
+    output:
+        report(f"{RESULTS}/tables/surface.csv", caption="../report/surface_table.rst", category="Tables"),
+    log:
+        f"{RESULTS}/logs/surface_table.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/surface_table.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow table {input.study} {input.metrics} --kind surface --out {output} > {log} 2>&1"
+
+
+rule summary_table:
+    input:
+        study=STUDY_FILE,
+        metrics=expand(f"{RESULTS}/{{case}}/layer00/metrics.json", case=CASES),
+    output:
+        report(f"{RESULTS}/tables/summary.csv", caption="../report/summary_table.rst", category="Tables"),
+    log:
+        f"{RESULTS}/logs/summary_table.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/summary_table.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow table {input.study} {input.metrics} --kind summary --out {output} > {log} 2>&1"
+
+
+rule surface_study_figure:
+    input:
+        f"{RESULTS}/tables/surface.csv",
+    output:
+        report(
+            f"{RESULTS}/figures/surface_vs_power.png",
+            caption="../report/surface_vs_power.rst",
+            category="Study",
+        ),
+    log:
+        f"{RESULTS}/logs/surface_study_figure.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/surface_study_figure.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow plot surface-study {input} --out {output} > {log} 2>&1"

@@ -13,10 +13,17 @@ except InputError as exc:                 # bad input: one line and exit status 
 RESULTS = f"results/{STUDY.name}"
 CASES = [c.id for c in STUDY.cases]
 
-STUDY_OUTPUTS = [
-    f"{RESULTS}/tables/melt_pool.csv",
-    f"{RESULTS}/figures/melt_pool_vs_power.png",
-] + expand(f"{RESULTS}/{{case}}/figures/sections.png", case=CASES)
+STUDY_OUTPUTS = (
+    [
+        f"{RESULTS}/tables/melt_pool.csv",
+        f"{RESULTS}/tables/surface.csv",
+        f"{RESULTS}/tables/summary.csv",
+        f"{RESULTS}/figures/melt_pool_vs_power.png",
+        f"{RESULTS}/figures/surface_vs_power.png",
+    ]
+    + expand(f"{RESULTS}/{{case}}/figures/sections.png", case=CASES)
+    + expand(f"{RESULTS}/{{case}}/figures/surface.png", case=CASES)
+)
 
 # powder stages, when the study has a `powder:` section
 BED_NAMES = (

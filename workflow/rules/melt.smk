@@ -41,7 +41,8 @@ rule metrics:
     input:
         f"{RESULTS}/{{case}}/{{layer}}/melt.nc",
     output:
-        f"{RESULTS}/{{case}}/{{layer}}/metrics.json",
+        json=f"{RESULTS}/{{case}}/{{layer}}/metrics.json",
+        surface=f"{RESULTS}/{{case}}/{{layer}}/surface.nc",
     log:
         f"{RESULTS}/logs/{{case}}/{{layer}}/metrics.log",
     benchmark:
@@ -49,7 +50,7 @@ rule metrics:
     conda:
         "../envs/slmflow.yaml"
     shell:
-        "slmflow metrics {input} --out {output} > {log} 2>&1"
+        "slmflow metrics {input} --out {output.json} --surface {output.surface} > {log} 2>&1"
 
 
 rule sections:
@@ -70,3 +71,23 @@ rule sections:
         "../envs/slmflow.yaml"
     shell:
         "slmflow plot sections {input} --out {output} > {log} 2>&1"
+
+
+rule surface_figure:
+    input:
+        f"{RESULTS}/{{case}}/layer00/surface.nc",
+    output:
+        report(
+            f"{RESULTS}/{{case}}/figures/surface.png",
+            caption="../report/surface.rst",
+            category="Surfaces",
+            subcategory="{case}",
+        ),
+    log:
+        f"{RESULTS}/logs/{{case}}/surface_figure.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/surface_figure.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow plot surface {input} --out {output} > {log} 2>&1"

@@ -1,0 +1,206 @@
+"""Per-case metrics from a melt checkpoint: the quasi-steady melt-pool size, the energy balance and, with
+flow, the surface of the solidified track.
+
+Quasi-steady window: the diagnostics samples of the last track from half its duration to its end (the
+pool has then travelled ≥ 1.5 beam diameters at the paper's settings). The reported size is the mean
+over the window; ``*_spread`` is (max − min)/mean over it, a check that the window was steady.
+
+Steady state: ``*_drift`` is the change between the means of the window's two halves over the mean
+(surface.half_drift); ``pool_steady`` is true when length, width and depth each drift by at most
+surface.steady_tolerance. A track too short to settle says so there.
+
+Surface (metrics/surface.py): the top surface of the solidified part relative to the substrate top, with
+sub-cell accuracy, measured along sections at surface.section_offsets_um (or _DL) from every track's centre
+line over the steady window (surface_sections): d_m, Ra, ripple spacing and amplitude, continuity, and
+for powder tracks the solidified width. The table's columns are those of the first track's centre section;
+every section is in ``sections``.
+
+Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
+DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end
+(diagnostics.metal_at_lid: spatter on the closed lid): the size is then the domain's, not the physics',
+and the row should not be read as a result. With flow.lid = absorbing that metal leaves the domain instead
+(flow/lid.py) and ``ejected_volume_um3`` says how much did.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from ..config import UM, Scene, validate_scene
+from ..diagnostics import metal_at_lid
+from ..io.checkpoint import read_checkpoint
+from ..laser import ScanPath
+from . import surface
+
+#: Fraction of the last track after which the pool is taken as quasi-steady.
+QUASI_STEADY_FROM = 0.5
+#: A pool this many cells or less from the domain's width or length counts as bounded by the domain.
+DOMAIN_MARGIN_CELLS = 1
+
+
+def scene_of(ds: xr.Dataset) -> Scene:
+    """The scene a checkpoint was computed from (its own config_json attribute)."""
+    return validate_scene(json.loads(ds.attrs["config_json"]), "config_json attribute")
+
+
+def melt_metrics(ds: xr.Dataset) -> dict:
+    scene = scene_of(ds)
+    path = ScanPath.from_scene(scene)
+    t = ds["diag_time"].values
+    t_last = (path.tracks - 1) * path.track_time
+    win = (t >= t_last + QUASI_STEADY_FROM * path.track_time) & (t <= min(path.duration, scene.t_end_s))
+    out: dict = {"stage": "melt", "quasi_steady_samples": int(win.sum())}
+    for name, key in (("length", "pool_length"), ("width", "pool_width"), ("depth", "pool_depth")):
+        v = ds[key].values[win] * 1e6
+        mean = float(v.mean()) if v.size else float("nan")
+        out[f"{name}_um"] = mean
+        out[f"{name}_spread"] = float((v.max() - v.min()) / mean) if v.size and mean > 0 else float("nan")
+        out[f"{name}_drift"] = surface.half_drift(v) if v.size else float("nan")
+    tol = scene.surface.steady_tolerance
+    out["pool_steady"] = bool(all(abs(out[f"{n}_drift"]) <= tol for n in ("length", "width", "depth")))
+    out["peak_T_K"] = float(ds["peak_T"].values.max())
+    out["absorbed_J"] = float(ds["absorbed_energy"].values[-1])
+    out["stored_J"] = float(ds["stored_energy"].values[-1])
+    out["lost_J"] = float(ds["lost_energy"].values[-1])
+    out["energy_balance_error"] = float(ds["balance_error"].values[-1])
+    out["ejected_volume_um3"] = float(ds.attrs.get("ejected_volume_m3", 0.0)) / UM ** 3   # out of an absorbing lid, or vapour
+    out["vaporized_volume_um3"] = float(ds.attrs.get("vaporized_volume_m3", 0.0)) / UM ** 3   # the vapour part of it
+    out["wall_s"] = float(ds.attrs["wall_time_s"])
+    out["cells"] = int(ds.attrs["cells"])
+    out["steps"] = int(ds.attrs["steps"])
+    out["simulated_time_s"] = float(ds.attrs["simulated_time_s"])
+    out["power_W"] = scene.laser.power_W
+    out["distribution"] = scene.laser.distribution
+    out["cell_um"] = scene.domain.cell_um
+    out["flow"] = scene.physics.flow
+    out["width_depth_ratio"] = out["width_um"] / out["depth_um"] if out["depth_um"] > 0 else float("nan")
+    out.update(surface_metrics(ds, scene))
+    out["domain_bound"] = domain_bound(ds, scene, out["width_um"], out["length_um"])
+    out["hatch_um"] = scene.scan.hatch_um
+    out["tracks"] = scene.scan.tracks
+    return out
+
+
+def domain_bound(ds: xr.Dataset, scene: Scene, width_um: float, length_um: float) -> bool:
+    """True when the pool reaches the domain's sides or its metal the lid (module docstring)."""
+    Lx, Ly, _ = scene.domain.size_um
+    margin = DOMAIN_MARGIN_CELLS * scene.domain.cell_um
+    lid = metal_at_lid(ds["alpha1"].values) > 0
+    return bool(width_um >= Ly - margin or length_um >= Lx - margin or lid)
+
+
+def surface_field(ds: xr.Dataset, scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(height, solid): the top surface of the solidified part relative to the substrate top [m] per column
+    (y, x) (surface.top_surface), and whether the column's top metal cell is below the solidus at the end."""
+    from ..materials import load_material
+    alpha = ds["alpha1"].values
+    k, _ = surface.top_index(alpha)
+    h = surface.top_surface(alpha, scene.cell_m) - scene.domain.substrate_um * UM
+    T_top = np.take_along_axis(ds["state_T"].values, k[None], axis=0)[0] if "state_T" in ds else None
+    solid = np.isfinite(h) if T_top is None else np.isfinite(h) & (T_top < load_material(scene.material).spec.solidus_K)
+    return h, solid
+
+
+def section_offsets_m(scene: Scene) -> list[float]:
+    st = scene.surface
+    if st.section_offsets_DL is not None:
+        return [f * 2 * scene.laser.radius_um * UM for f in st.section_offsets_DL]
+    return [o * UM for o in st.section_offsets_um]
+
+
+def has_powder_track(scene: Scene) -> bool:
+    """A track that stands above the substrate (powder melted onto it); on a bare plate there is none, and
+    continuity and width are not defined."""
+    return scene.physics.powder or scene.domain.powder_layer_um > 0
+
+
+def surface_sections(ds: xr.Dataset, scene: Scene) -> list[dict]:
+    """The measures of metrics/surface.py on every section (track × offset) of the final surface [µm].
+
+    Evaluation window of a section: the track's x range less trim_start_DL · D_L after its start and
+    trim_end_DL · D_L before its end, and less the columns still above the solidus at the end. A section is
+    steady when the means of its window's two halves differ by at most steady_tolerance · |d_m| + Ra."""
+    st, dx = scene.surface, scene.cell_m
+    h, solid = surface_field(ds, scene)
+    x, y = ds["x"].values, ds["y"].values
+    D_L = 2 * scene.laser.radius_um * UM
+    x0, L = scene.scan.start_um[0] * UM, scene.scan.length_um * UM
+    window = (x >= x0 + st.trim_start_DL * D_L) & (x <= x0 + L - st.trim_end_DL * D_L)
+    powder = has_powder_track(scene)
+    thr = st.track_threshold_um * UM
+    rows = []
+    for track in range(scene.scan.tracks):
+        yc = scene.scan.start_um[1] * UM + track * scene.scan.hatch_um * UM
+        for off in section_offsets_m(scene):
+            j = int(np.clip(np.floor((yc + off) / dx), 0, h.shape[0] - 1))
+            sel = window & solid[j]
+            xs, z = x[sel], h[j, sel]
+            row = {"track": track, "offset_um": off / UM, "y_um": float(y[j] / UM),
+                   "evaluation_length_um": float(sel.sum() * dx / UM), "solidified_fraction": float(sel.sum() / max(1, window.sum()))}
+            if xs.size < 2:
+                rows.append(row | {k: float("nan") for k in ("d_m_um", "ra_um", "ripple_spacing_um", "ripple_amplitude_um",
+                                                             "continuity", "d_m_drift_um")} | {"steady": False})
+                continue
+            d_m, ra = float(np.mean(z)), surface.roughness_ra(xs, z)
+            spacing, amp = surface.ripple(xs, z)
+            half = z.size // 2
+            drift = float(np.mean(z[z.size - half:]) - np.mean(z[:half]))
+            row.update(d_m_um=d_m / UM, ra_um=ra / UM, ripple_spacing_um=spacing / UM, ripple_amplitude_um=amp / UM,
+                       continuity=surface.continuity(h[j, window], 0.0, thr) if powder else float("nan"),
+                       d_m_drift_um=drift / UM, steady=bool(abs(drift) <= st.steady_tolerance * abs(d_m) + ra))
+            rows.append(row)
+    return rows
+
+
+def surface_metrics(ds: xr.Dataset, scene: Scene) -> dict:
+    """The measures of the centre section of the first track (the table's columns) and every section."""
+    rows = surface_sections(ds, scene)
+    centre = min((r for r in rows if r["track"] == 0), key=lambda r: abs(r["offset_um"]))
+    out = {"height_change_um": centre["d_m_um"], "ra_um": centre["ra_um"],
+           "ripple_spacing_um": centre["ripple_spacing_um"], "ripple_amplitude_um": centre["ripple_amplitude_um"],
+           "continuity": centre["continuity"], "surface_steady": centre["steady"], "sections": rows}
+    out["track_width_um"] = float("nan")
+    if has_powder_track(scene):
+        h, solid = surface_field(ds, scene)
+        st, D_L = scene.surface, 2 * scene.laser.radius_um * UM
+        x = ds["x"].values
+        x0, L = scene.scan.start_um[0] * UM, scene.scan.length_um * UM
+        cols = (x >= x0 + st.trim_start_DL * D_L) & (x <= x0 + L - st.trim_end_DL * D_L)
+        if cols.any():
+            out["track_width_um"] = surface.track_width(ds["y"].values, np.nanmean(h[:, cols], axis=1), 0.0,
+                                                        st.track_threshold_um * UM) / UM
+    return out
+
+
+def surface_dataset(ds: xr.Dataset) -> xr.Dataset:
+    """h(x, y) of the final surface relative to the substrate top, and its solidified mask, as a small netCDF."""
+    scene = scene_of(ds)
+    h, solid = surface_field(ds, scene)
+    from ..io.checkpoint import global_attrs
+    attrs = global_attrs("surface", ds.attrs["config_json"], float(ds.attrs["simulated_time_s"]), int(ds.attrs["steps"]),
+                         0.0, source_stage="melt", substrate_top_m=scene.domain.substrate_um * UM,
+                         section_offsets_m=np.array(section_offsets_m(scene)))
+    return xr.Dataset({"surface_height": (("y", "x"), h, {"units": "m", "long_name": "top surface of the solidified part "
+                                                          "above the substrate top (sub-cell, metrics/surface.py)"}),
+                       "solidified": (("y", "x"), solid.astype(np.int8), {"units": "1", "long_name": "1 = the column's "
+                                                                          "top metal is below the solidus at the end"})},
+                      coords={a: ds[a] for a in ("x", "y")}, attrs=attrs)
+
+
+def write_metrics(melt_nc: str | Path, out: str | Path, surface_nc: str | Path | None = None) -> dict:
+    """metrics.json of a melt checkpoint (and, when asked, its surface h(x, y) as surface.nc), atomically."""
+    from ..io.checkpoint import write_checkpoint
+    ds = read_checkpoint(melt_nc, "melt", require=("pool_width", "diag_time"))
+    m = melt_metrics(ds)
+    if surface_nc is not None:
+        write_checkpoint(surface_dataset(ds), surface_nc)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    tmp.write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")
+    tmp.replace(out)
+    return m
