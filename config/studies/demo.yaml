@@ -1,6 +1,8 @@
 # Default study of `make demo`: single tracks on a bare Ti-6Al-4V plate, laser power x energy distribution x
 # physics (conduction only / with melt-pool flow). Coarse (10 um cells) so the whole study finishes in a few
-# minutes on 2 cores; the flow cases take ~30-60 s each, the conduction cases seconds.
+# minutes on 2 cores; the flow cases take ~30-60 s each, the conduction cases seconds. The tracks are too short
+# for a steady pool and end at t_end still molten over most of their length: the tables say so (pool_steady,
+# steady, solidified_fraction); 300 us more of cooling solidified only a third of the 200 W track's window.
 name: demo
 description: >
   Single laser tracks on a bare Ti-6Al-4V plate (thermal model: conduction, latent heat, surface losses;

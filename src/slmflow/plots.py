@@ -117,22 +117,26 @@ def surface_map(surface_nc: str | Path, out: str | Path) -> None:
     h = ds["surface_height"].values * 1e6
     x, y = ds["x"].values * 1e6, ds["y"].values * 1e6
     fig, axs = plt.subplots(2, 1, figsize=(7.5, 6.5), constrained_layout=True)
+    solid = ds["solidified"].values.astype(bool)
     im = axs[0].pcolormesh(x, y, h, shading="nearest", cmap="viridis")
     fig.colorbar(im, ax=axs[0], label="surface height above the substrate top [µm]")
+    if (~solid).any():                                     # still molten at the end: greyed out, not measured
+        axs[0].pcolormesh(x, y, np.where(solid, np.nan, 1.0), shading="nearest", cmap="Greys", vmin=0, vmax=2, alpha=0.6)
     sc = scene.scan
     for track in range(sc.tracks):
         for off in section_offsets_m(scene):
             yc = sc.start_um[1] + track * sc.hatch_um + off * 1e6
             j = int(np.clip(np.floor(yc / scene.domain.cell_um), 0, y.size - 1))
             axs[0].axhline(y[j], color="w", lw=0.8, ls="--")
-            axs[1].plot(x, h[j], lw=1.0,
-                        label=f"track {track + 1}, y = {y[j]:.0f} µm ({off * 1e6:+.0f} µm)")
+            (ln,) = axs[1].plot(x, np.where(solid[j], h[j], np.nan), lw=1.2,
+                                label=f"track {track + 1}, y = {y[j]:.0f} µm ({off * 1e6:+.0f} µm)")
+            axs[1].plot(x, np.where(solid[j], np.nan, h[j]), lw=0.8, ls=":", color=ln.get_color())
     axs[0].set_aspect("equal")
     axs[0].set_xlabel("x [µm]")
     axs[0].set_ylabel("y [µm]")
-    axs[0].set_title("solidified surface, sections dashed", fontsize=9)
+    axs[0].set_title("top surface at the end; grey: still above the solidus (not measured); sections dashed", fontsize=9)
     axs[1].set_xlabel("x [µm]")
-    axs[1].set_ylabel("height above the substrate top [µm]")
+    axs[1].set_ylabel("height above the substrate top [µm]\n(dotted: not yet solid)")
     axs[1].grid(alpha=0.3)
     axs[1].legend(fontsize=7)
     fig.suptitle(f"{case_label(scene)}, t = {float(ds.attrs['simulated_time_s']) * 1e6:.0f} µs", fontsize=9)
