@@ -17,9 +17,9 @@ MELT_POOL_COLUMNS = ["case", "power_W", "distribution", "flow", "width_um", "dep
 SURFACE_COLUMNS = ["track", "offset_um", "y_um", "evaluation_length_um", "solidified_fraction", "d_m_um", "ra_um",
                    "ripple_spacing_um", "ripple_amplitude_um", "continuity", "d_m_drift_um", "steady"]
 #: One row per case: the swept parameters, then these.
-SUMMARY_COLUMNS = ["width_um", "depth_um", "length_um", "width_depth_ratio", "pool_steady", "height_change_um",
+SUMMARY_COLUMNS = ["regime", "speed_m_per_s", "width_um", "depth_um", "length_um", "width_depth_ratio", "pool_steady", "height_change_um",
                    "ra_um", "ripple_spacing_um", "ripple_amplitude_um", "continuity", "track_width_um",
-                   "surface_steady", "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
+                   "step_height_um", "surface_steady", "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
 
 
 def read_metrics(f: Path) -> dict:

@@ -95,7 +95,8 @@ def _cmd_table(a):
 def _cmd_plot(a):
     from . import plots
     {"sections": plots.melt_sections, "bed": plots.powder_bed, "study": plots.melt_pool_vs_power,
-     "surface": plots.surface_map, "surface-study": plots.surface_vs_power}[a.kind](a.input, a.out)
+     "surface": plots.surface_map, "surface-study": plots.surface_vs_power,
+     "process-map": plots.process_map}[a.kind](a.input, a.out)
 
 
 def _cmd_pack(a):
@@ -203,8 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_powder_table)
 
     s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, 'surface' of a surface.nc, 'study' from "
-                       "a melt-pool table, 'surface-study' from a surface table, 'bed' of a pack/layer checkpoint")
-    s.add_argument("kind", choices=["sections", "surface", "study", "surface-study", "bed"])
+                       "a melt-pool table, 'surface-study' from a surface table, 'process-map' from a summary table, 'bed' "
+                       "of a pack/layer checkpoint")
+    s.add_argument("kind", choices=["sections", "surface", "study", "surface-study", "process-map", "bed"])
     s.add_argument("input")
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_plot)

@@ -179,6 +179,13 @@ class SurfaceSettings(_Section):
                                     "window's two halves differ by at most this fraction of its mean [-]")
     track_threshold_um: float = Field(5.0, gt=0, description="powder tracks: the track is present where its surface stands "
                                       "at least this far above the substrate top (continuity, width) [µm]")
+    regime_layer_um: float | None = Field(None, gt=0, description="process regime: the layer a track must melt through "
+                                          "(lack of fusion below it) [µm]; null = domain.powder_layer_um, or 50 on a "
+                                          "bare plate (metrics/regime.py)")
+    keyhole_depth_to_width: float = Field(0.5, gt=0, description="process regime: a pool deeper than this × its width "
+                                          "is keyhole mode [-]")
+    min_continuity: float = Field(0.9, gt=0, le=1, description="process regime: a powder track present over less than "
+                                  "this fraction of its section is balling / discontinuous [-]")
 
 
 class Scene(_Section):

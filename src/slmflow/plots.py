@@ -180,6 +180,48 @@ def surface_vs_power(surface_csv: str | Path, out: str | Path) -> None:
     _save(fig, out)
 
 
+#: Regime colours of the process map (metrics/regime.py).
+REGIME_COLOURS = {"lack_of_fusion": "tab:blue", "conduction": "tab:green", "keyhole": "tab:red",
+                  "balling": "tab:orange", "domain_bound": "tab:gray"}
+
+
+def process_map(summary_csv: str | Path, out: str | Path) -> None:
+    """Each case of a power × speed study at its (speed, power), coloured by its regime (metrics/regime.py),
+    one marker per distribution, with its depth/width written beside it."""
+    from .metrics.regime import REGIMES
+    try:
+        df = pd.read_csv(summary_csv)
+    except FileNotFoundError:
+        raise InputError(f"{summary_csv}: no such table") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{summary_csv}: not a CSV table ({exc.__class__.__name__})") from None
+    need = ["regime", "speed_m_per_s", "power_W", "distribution", "width_um", "depth_um"]
+    missing = [c for c in need if c not in df]
+    if missing:
+        raise InputError(f"{summary_csv}: not a summary table (no column {', '.join(missing)}; write one with "
+                         f"`slmflow table --kind summary`)")
+    fig, ax = plt.subplots(figsize=(6.5, 4.8), constrained_layout=True)
+    markers = dict(zip(sorted(df["distribution"].unique()), "os^D"))
+    shift = {d: (i - (len(markers) - 1) / 2) * 0.02 for i, d in enumerate(markers)}
+    for _, r in df.iterrows():
+        xs = r["speed_m_per_s"] * (1 + shift[r["distribution"]])
+        ax.scatter(xs, r["power_W"], s=140, marker=markers[r["distribution"]], color=REGIME_COLOURS[r["regime"]],
+                   edgecolor="k", lw=0.6, zorder=3)
+        ax.annotate(f"D/W {r['depth_um'] / r['width_um']:.2f}" if r["width_um"] > 0 else "no pool",
+                    (xs, r["power_W"]), textcoords="offset points", xytext=(9, -3), fontsize=7)
+    for reg in REGIMES:
+        if (df["regime"] == reg).any():
+            ax.scatter([], [], s=100, color=REGIME_COLOURS[reg], edgecolor="k", label=reg.replace("_", " "))
+    for d, m in markers.items():
+        ax.scatter([], [], s=80, marker=m, color="w", edgecolor="k", label=d)
+    ax.set_xlabel("scan speed [m/s]")
+    ax.set_ylabel("laser power [W]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best", title="regime; distribution")
+    fig.suptitle("process map: regime of each track (criteria: metrics/regime.py)", fontsize=9)
+    _save(fig, out)
+
+
 def powder_bed(bed_nc: str | Path, out: str | Path) -> None:
     """A pack/layer checkpoint: top view and a side section (|y − Ly/2| < d_mean) of the particles coloured
     by diameter, and the packing fraction against height."""

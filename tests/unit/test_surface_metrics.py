@@ -39,6 +39,26 @@ def test_sections_of_a_synthetic_checkpoint(small_scene_dict):
     assert m["height_change_um"] == m["sections"][1]["d_m_um"]
 
 
+def test_step_height_between_two_tracks(small_scene_dict):
+    """Two tracks 60 µm apart whose surfaces stand 4 and 10 µm above the plate: a 6 µm step."""
+    from slmflow.metrics import surface_metrics
+    small_scene_dict["domain"].update(size_um=[300, 200, 120], cell_um=2)
+    small_scene_dict["laser"]["radius_um"] = 20
+    small_scene_dict["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=60)
+    sc = validate_scene(small_scene_dict)
+    nz, ny, nx = sc.domain.shape
+    dx = sc.cell_m
+    x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
+    height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
+    height[(y > 40e-6) & (y < 80e-6)] += 4e-6
+    height[(y > 100e-6) & (y < 140e-6)] += 10e-6
+    z_top = (np.arange(nz) + 1) * dx
+    alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
+    m = surface_metrics(xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y}), sc)
+    assert [round(r["d_m_um"], 6) for r in m["sections"]] == [4.0, 10.0]
+    assert m["step_height_um"] == pytest.approx(6.0, rel=1e-9)
+
+
 def test_domain_bound_flags_a_pool_at_the_sides_or_metal_at_the_lid(small_scene_dict):
     """A pool as wide as the domain, or spatter left in the top cell layer, makes the row the domain's."""
     from slmflow.metrics import domain_bound

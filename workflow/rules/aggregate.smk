@@ -85,3 +85,18 @@ rule surface_study_figure:
         "../envs/slmflow.yaml"
     shell:
         "slmflow plot surface-study {input} --out {output} > {log} 2>&1"
+
+
+rule process_map_figure:
+    input:
+        f"{RESULTS}/tables/summary.csv",
+    output:
+        report(f"{RESULTS}/figures/process_map.png", caption="../report/process_map.rst", category="Study"),
+    log:
+        f"{RESULTS}/logs/process_map_figure.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/process_map_figure.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow plot process-map {input} --out {output} > {log} 2>&1"

@@ -25,6 +25,10 @@ STUDY_OUTPUTS = (
     + expand(f"{RESULTS}/{{case}}/figures/surface.png", case=CASES)
 )
 
+# a process map, when the study sweeps power and speed
+if {"laser.power_W", "laser.speed_m_per_s"} <= set(STUDY.axes):
+    STUDY_OUTPUTS.append(f"{RESULTS}/figures/process_map.png")
+
 # powder stages, when the study has a `powder:` section
 BED_NAMES = (
     ["pack"] + [f"layer{n:02d}" for n in range(1, STUDY.powder_layers + 1)] if STUDY.powder is not None else []

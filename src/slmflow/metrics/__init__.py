@@ -13,7 +13,11 @@ Surface (metrics/surface.py): the top surface of the solidified part relative to
 sub-cell accuracy, measured along sections at surface.section_offsets_um (or _DL) from every track's centre
 line over the steady window (surface_sections): d_m, Ra, ripple spacing and amplitude, continuity, and
 for powder tracks the solidified width. The table's columns are those of the first track's centre section;
-every section is in ``sections``.
+every section is in ``sections``. For several tracks, ``step_height_um`` is the mean |difference| of the
+centre sections' d_m between neighbouring tracks.
+
+Process regime (regime.py): lack of fusion, conduction, keyhole or balling by stated criteria, or
+domain_bound.
 
 Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
 DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end
@@ -34,7 +38,7 @@ from ..config import UM, Scene, validate_scene
 from ..diagnostics import metal_at_lid
 from ..io.checkpoint import read_checkpoint
 from ..laser import ScanPath
-from . import surface
+from . import regime, surface
 
 #: Fraction of the last track after which the pool is taken as quasi-steady.
 QUASI_STEADY_FROM = 0.5
@@ -82,6 +86,11 @@ def melt_metrics(ds: xr.Dataset) -> dict:
     out["domain_bound"] = domain_bound(ds, scene, out["width_um"], out["length_um"])
     out["hatch_um"] = scene.scan.hatch_um
     out["tracks"] = scene.scan.tracks
+    out["speed_m_per_s"] = scene.laser.speed_m_per_s
+    st = scene.surface
+    layer = st.regime_layer_um or (scene.domain.powder_layer_um or regime.REFERENCE_LAYER_UM)
+    out["regime"] = regime.classify(out["depth_um"], out["width_um"], out["continuity"], layer,
+                                    st.keyhole_depth_to_width, st.min_continuity, out["domain_bound"])
     return out
 
 
@@ -163,6 +172,9 @@ def surface_metrics(ds: xr.Dataset, scene: Scene) -> dict:
     out = {"height_change_um": centre["d_m_um"], "ra_um": centre["ra_um"],
            "ripple_spacing_um": centre["ripple_spacing_um"], "ripple_amplitude_um": centre["ripple_amplitude_um"],
            "continuity": centre["continuity"], "surface_steady": centre["steady"], "sections": rows}
+    centres = [min((r for r in rows if r["track"] == t), key=lambda r: abs(r["offset_um"])) for t in range(scene.scan.tracks)]
+    steps = [b["d_m_um"] - a["d_m_um"] for a, b in zip(centres, centres[1:])]
+    out["step_height_um"] = float(np.mean(np.abs(steps))) if steps else float("nan")   # multi-track: between neighbours
     out["track_width_um"] = float("nan")
     if has_powder_track(scene):
         h, solid = surface_field(ds, scene)
