@@ -25,7 +25,7 @@ install: $(STAMP)
 demo: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/snakemake --profile workflow/profiles/default --cores $(CORES) --config study=$(STUDY)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/snakemake --profile workflow/profiles/default --cores 1 --config study=$(STUDY) --report results/$$($(BIN)/python -c "import sys; from slmflow.study import load_study; print(load_study(sys.argv[1]).name)" $(STUDY))/report.html
-	@$(BIN)/python -c "import sys; from slmflow.study import load_study; n = load_study(sys.argv[1]).name; print(f'\ndemo done:\n  table   results/{n}/tables/melt_pool.csv (melt pools), results/{n}/tables/powder.csv (powder beds)\n  figures results/{n}/figures/, results/{n}/<case>/figures/, results/{n}/powder/figures/\n  report  results/{n}/report.html')" $(STUDY)
+	@$(BIN)/python -c "import sys; from slmflow.study import load_study; n = load_study(sys.argv[1]).name; print(f'\ndemo done:\n  tables  results/{n}/tables/melt_pool.csv (melt pools), surface.csv (surface sections), summary.csv (one row a case), powder.csv (powder beds)\n  figures results/{n}/figures/, results/{n}/<case>/figures/, results/{n}/powder/figures/\n  report  results/{n}/report.html')" $(STUDY)
 
 test: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q

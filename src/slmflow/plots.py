@@ -217,7 +217,8 @@ def process_map(summary_csv: str | Path, out: str | Path) -> None:
     ax.set_xlabel("scan speed [m/s]")
     ax.set_ylabel("laser power [W]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best", title="regime; distribution")
+    ax.margins(0.15)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), title="regime; distribution")
     fig.suptitle("process map: regime of each track (criteria: metrics/regime.py)", fontsize=9)
     _save(fig, out)
 
