@@ -99,3 +99,19 @@ def test_resume_over_a_snapshot_the_killed_run_appended(tmp_path, small_scene_di
     res = read_checkpoint(run_melt(sc, out, progress=False))
     for v in ("T", "time", "state_T", "state_h", "balance_error", "T_peak"):
         xr.testing.assert_identical(ref[v], res[v])
+
+
+def test_a_cut_snapshot_file_restarts_the_run_afresh(tmp_path, small_scene_dict):
+    """A snapshot file cut short (a disk that filled up): the run says so, starts afresh and still ends equal
+    to an uninterrupted run; nothing is lost but the time spent."""
+    small_scene_dict["numerics"].update(t_end_us=60, checkpoint_every_us=20)
+    sc = validate_scene(small_scene_dict)
+    ref = read_checkpoint(run_melt(sc, tmp_path / "ref.nc", progress=False))
+    out = tmp_path / "run.nc"
+    with pytest.raises(KeyboardInterrupt):
+        run_melt(sc, out, progress=False, halt_after=1)
+    snap = snapshots_path(out)
+    snap.write_bytes(snap.read_bytes()[:1500])
+    res = read_checkpoint(run_melt(sc, out, progress=False))
+    for v in ("T", "state_T", "balance_error"):
+        xr.testing.assert_identical(ref[v], res[v])

@@ -214,7 +214,7 @@ class MeltRecord:
                     same = nc.dimensions["time"].size >= n and nc.getncattr("config_hash") == m.scene.config_hash()
                     if not same:
                         log.warning("snapshot file %s does not go with %s: starting afresh", self.snapshots, self.restart)
-        except (InputError, OSError, KeyError, AttributeError) as exc:
+        except (InputError, OSError, KeyError, AttributeError, RuntimeError, ValueError) as exc:   # a cut or foreign file
             log.warning("ignoring unreadable restart or snapshot file (%s): starting afresh", exc)
             return False
         if not same:
