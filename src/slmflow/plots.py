@@ -13,7 +13,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-import xarray as xr  # noqa: E402
 
 from .errors import InputError  # noqa: E402
 from .io.checkpoint import read_checkpoint  # noqa: E402
@@ -79,18 +78,24 @@ def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
 STUDY_PLOT_COLUMNS = ["distribution", "power_W", "width_um", "depth_um", "length_um"]
 
 
+def _read_table(path: str | Path, need: list[str], kind: str, command: str) -> pd.DataFrame:
+    """A study table with the columns `need`; InputError naming the file when it is missing, not CSV, or
+    another kind of table (`kind`, written by `command`)."""
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such table") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a CSV table ({exc.__class__.__name__})") from None
+    missing = [c for c in need if c not in df]
+    if missing:
+        raise InputError(f"{path}: not a {kind} table (no column {', '.join(missing)}; write one with `{command}`)")
+    return df
+
+
 def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
     """Width, depth and length against power, one line per distribution (and flow setting)."""
-    try:
-        df = pd.read_csv(table_csv)
-    except FileNotFoundError:
-        raise InputError(f"{table_csv}: no such table") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{table_csv}: not a CSV table ({exc.__class__.__name__})") from None
-    missing = [c for c in STUDY_PLOT_COLUMNS if c not in df]
-    if missing:
-        raise InputError(f"{table_csv}: not a melt-pool table (no column {', '.join(missing)}; "
-                         f"write one with `slmflow table`)")
+    df = _read_table(table_csv, STUDY_PLOT_COLUMNS, "melt-pool", "slmflow table")
     fig, axs = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
     groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
     for key, g in df.groupby(groups):
@@ -146,17 +151,8 @@ def surface_map(surface_nc: str | Path, out: str | Path) -> None:
 def surface_vs_power(surface_csv: str | Path, out: str | Path) -> None:
     """d_m and Ra against laser power, one line per distribution (and physics), one column per section offset
     of the first track (the paper's Fig. 7 layout)."""
-    try:
-        df = pd.read_csv(surface_csv)
-    except FileNotFoundError:
-        raise InputError(f"{surface_csv}: no such table") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{surface_csv}: not a CSV table ({exc.__class__.__name__})") from None
-    need = ["power_W", "distribution", "track", "offset_um", "d_m_um", "ra_um"]
-    missing = [c for c in need if c not in df]
-    if missing:
-        raise InputError(f"{surface_csv}: not a surface table (no column {', '.join(missing)}; write one with "
-                         f"`slmflow table --kind surface`)")
+    df = _read_table(surface_csv, ["power_W", "distribution", "track", "offset_um", "d_m_um", "ra_um"], "surface",
+                     "slmflow table --kind surface")
     df = df[df["track"] == 0]
     offsets = sorted(df["offset_um"].unique())
     fig, axs = plt.subplots(2, len(offsets), figsize=(3.6 * len(offsets) + 1, 5.5), squeeze=False, constrained_layout=True)
@@ -185,24 +181,19 @@ REGIME_COLOURS = {"lack_of_fusion": "tab:blue", "conduction": "tab:green", "keyh
                   "balling": "tab:orange", "domain_bound": "tab:gray"}
 
 
+#: Relative speed offset between the distributions' markers on the process map, so they do not cover each other.
+MARKER_SHIFT = 0.02
+
+
 def process_map(summary_csv: str | Path, out: str | Path) -> None:
     """Each case of a power × speed study at its (speed, power), coloured by its regime (metrics/regime.py),
     one marker per distribution, with its depth/width written beside it."""
     from .metrics.regime import REGIMES
-    try:
-        df = pd.read_csv(summary_csv)
-    except FileNotFoundError:
-        raise InputError(f"{summary_csv}: no such table") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{summary_csv}: not a CSV table ({exc.__class__.__name__})") from None
-    need = ["regime", "speed_m_per_s", "power_W", "distribution", "width_um", "depth_um"]
-    missing = [c for c in need if c not in df]
-    if missing:
-        raise InputError(f"{summary_csv}: not a summary table (no column {', '.join(missing)}; write one with "
-                         f"`slmflow table --kind summary`)")
+    df = _read_table(summary_csv, ["regime", "speed_m_per_s", "power_W", "distribution", "width_um", "depth_um"],
+                     "summary", "slmflow table --kind summary")
     fig, ax = plt.subplots(figsize=(6.5, 4.8), constrained_layout=True)
     markers = dict(zip(sorted(df["distribution"].unique()), "os^D"))
-    shift = {d: (i - (len(markers) - 1) / 2) * 0.02 for i, d in enumerate(markers)}
+    shift = {d: (i - (len(markers) - 1) / 2) * MARKER_SHIFT for i, d in enumerate(markers)}
     for _, r in df.iterrows():
         xs = r["speed_m_per_s"] * (1 + shift[r["distribution"]])
         ax.scatter(xs, r["power_W"], s=140, marker=markers[r["distribution"]], color=REGIME_COLOURS[r["regime"]],

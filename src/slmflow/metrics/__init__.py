@@ -51,7 +51,7 @@ def scene_of(ds: xr.Dataset) -> Scene:
     return validate_scene(json.loads(ds.attrs["config_json"]), "config_json attribute")
 
 
-def melt_metrics(ds: xr.Dataset) -> dict:
+def melt_metrics(ds: xr.Dataset, field: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     scene = scene_of(ds)
     path = ScanPath.from_scene(scene)
     t = ds["diag_time"].values
@@ -82,7 +82,7 @@ def melt_metrics(ds: xr.Dataset) -> dict:
     out["cell_um"] = scene.domain.cell_um
     out["flow"] = scene.physics.flow
     out["width_depth_ratio"] = out["width_um"] / out["depth_um"] if out["depth_um"] > 0 else float("nan")
-    out.update(surface_metrics(ds, scene))
+    out.update(surface_metrics(ds, scene, field))
     out["domain_bound"] = domain_bound(ds, scene, out["width_um"], out["length_um"])
     out["hatch_um"] = scene.scan.hatch_um
     out["tracks"] = scene.scan.tracks
@@ -127,18 +127,24 @@ def has_powder_track(scene: Scene) -> bool:
     return scene.physics.powder or scene.domain.powder_layer_um > 0
 
 
-def surface_sections(ds: xr.Dataset, scene: Scene) -> list[dict]:
+def evaluation_columns(x: np.ndarray, scene: Scene) -> np.ndarray:
+    """The x columns of a track's evaluation window: its x range less surface.trim_start_DL beam diameters
+    after its start and trim_end_DL before its end."""
+    st, D_L = scene.surface, 2 * scene.laser.radius_um * UM
+    x0, L = scene.scan.start_um[0] * UM, scene.scan.length_um * UM
+    return (x >= x0 + st.trim_start_DL * D_L) & (x <= x0 + L - st.trim_end_DL * D_L)
+
+
+def surface_sections(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray]) -> list[dict]:
     """The measures of metrics/surface.py on every section (track × offset) of the final surface [µm].
 
     Evaluation window of a section: the track's x range less trim_start_DL · D_L after its start and
     trim_end_DL · D_L before its end, and less the columns still above the solidus at the end. A section is
     steady when the means of its window's two halves differ by at most steady_tolerance · |d_m| + Ra."""
     st, dx = scene.surface, scene.cell_m
-    h, solid = surface_field(ds, scene)
+    h, solid = field
     x, y = ds["x"].values, ds["y"].values
-    D_L = 2 * scene.laser.radius_um * UM
-    x0, L = scene.scan.start_um[0] * UM, scene.scan.length_um * UM
-    window = (x >= x0 + st.trim_start_DL * D_L) & (x <= x0 + L - st.trim_end_DL * D_L)
+    window = evaluation_columns(x, scene)
     powder = has_powder_track(scene)
     thr = st.track_threshold_um * UM
     rows = []
@@ -165,9 +171,11 @@ def surface_sections(ds: xr.Dataset, scene: Scene) -> list[dict]:
     return rows
 
 
-def surface_metrics(ds: xr.Dataset, scene: Scene) -> dict:
-    """The measures of the centre section of the first track (the table's columns) and every section."""
-    rows = surface_sections(ds, scene)
+def surface_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+    """The measures of the centre section of the first track (the table's columns) and every section;
+    field: surface_field(ds, scene) when the caller has it already."""
+    field = surface_field(ds, scene) if field is None else field
+    rows = surface_sections(ds, scene, field)
     centre = min((r for r in rows if r["track"] == 0), key=lambda r: abs(r["offset_um"]))
     out = {"height_change_um": centre["d_m_um"], "ra_um": centre["ra_um"],
            "ripple_spacing_um": centre["ripple_spacing_um"], "ripple_amplitude_um": centre["ripple_amplitude_um"],
@@ -176,22 +184,18 @@ def surface_metrics(ds: xr.Dataset, scene: Scene) -> dict:
     steps = [b["d_m_um"] - a["d_m_um"] for a, b in zip(centres, centres[1:])]
     out["step_height_um"] = float(np.mean(np.abs(steps))) if steps else float("nan")   # multi-track: between neighbours
     out["track_width_um"] = float("nan")
-    if has_powder_track(scene):
-        h, solid = surface_field(ds, scene)
-        st, D_L = scene.surface, 2 * scene.laser.radius_um * UM
-        x = ds["x"].values
-        x0, L = scene.scan.start_um[0] * UM, scene.scan.length_um * UM
-        cols = (x >= x0 + st.trim_start_DL * D_L) & (x <= x0 + L - st.trim_end_DL * D_L)
-        if cols.any():
-            out["track_width_um"] = surface.track_width(ds["y"].values, np.nanmean(h[:, cols], axis=1), 0.0,
-                                                        st.track_threshold_um * UM) / UM
+    cols = evaluation_columns(ds["x"].values, scene)
+    if has_powder_track(scene) and cols.any():
+        out["track_width_um"] = surface.track_width(ds["y"].values, np.nanmean(field[0][:, cols], axis=1), 0.0,
+                                                    scene.surface.track_threshold_um * UM) / UM
     return out
 
 
-def surface_dataset(ds: xr.Dataset) -> xr.Dataset:
-    """h(x, y) of the final surface relative to the substrate top, and its solidified mask, as a small netCDF."""
+def surface_dataset(ds: xr.Dataset, field: tuple[np.ndarray, np.ndarray]) -> xr.Dataset:
+    """h(x, y) of the final surface relative to the substrate top (field = surface_field), and its solidified
+    mask, as a small netCDF."""
     scene = scene_of(ds)
-    h, solid = surface_field(ds, scene)
+    h, solid = field
     from ..io.checkpoint import global_attrs
     attrs = global_attrs("surface", ds.attrs["config_json"], float(ds.attrs["simulated_time_s"]), int(ds.attrs["steps"]),
                          0.0, source_stage="melt", substrate_top_m=scene.domain.substrate_um * UM,
@@ -207,9 +211,10 @@ def write_metrics(melt_nc: str | Path, out: str | Path, surface_nc: str | Path |
     """metrics.json of a melt checkpoint (and, when asked, its surface h(x, y) as surface.nc), atomically."""
     from ..io.checkpoint import write_checkpoint
     ds = read_checkpoint(melt_nc, "melt", require=("pool_width", "diag_time"))
-    m = melt_metrics(ds)
+    field = surface_field(ds, scene_of(ds))          # labelled once, for the metrics and the surface file
+    m = melt_metrics(ds, field)
     if surface_nc is not None:
-        write_checkpoint(surface_dataset(ds), surface_nc)
+        write_checkpoint(surface_dataset(ds, field), surface_nc)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(out.suffix + ".tmp")
