@@ -30,6 +30,7 @@ examples:
   slmflow cases config/studies/demo.yaml
   slmflow scene config/studies/demo.yaml --case c1234567890 --out scene.yaml
   slmflow melt scene.yaml --out melt.nc
+  slmflow melt powder_scene.yaml --powder results/demo/powder/pack.nc --out melt.nc
   slmflow metrics melt.nc --out metrics.json
 """
 
@@ -38,7 +39,7 @@ def _cmd_melt(a):
     from .config import load_scene
     from .stages.melt import run_melt
     scene = load_scene(a.config)
-    run_melt(scene, a.out, a.start, progress=None if not a.no_progress else False)
+    run_melt(scene, a.out, a.start, powder=a.powder, progress=None if not a.no_progress else False)
 
 
 def _cmd_metrics(a):
@@ -141,13 +142,17 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
     s = sub.add_parser("melt", help="run the melt stage of a scene", description=
-                       "Run the melting model of a scene on a bare plate: the thermal model, and with physics.flow also "
-                       "the melt-pool flow (surface tension, Marangoni, recoil, Darcy). Writes snapshots every "
+                       "Run the melting model of a scene: the thermal model, with physics.flow also the melt-pool flow "
+                       "(surface tension, Marangoni, recoil, Darcy) on a bare plate, with physics.powder the powder bed "
+                       "given by --powder heated through and melted into the melt. Writes snapshots every "
                        "numerics.checkpoint_every_us (appended to OUT's .snapshots.nc while it runs), the final state and a "
                        "diagnostics time series to OUT; resumes from OUT's .restart.nc when one with the same config "
                        "exists.")
     s.add_argument("config", help="scene YAML (see config/README.md)")
     s.add_argument("--in", dest="start", help="start from the state_T field of this checkpoint")
+    s.add_argument("--powder", help="pack or layer checkpoint whose particles are the powder (needs physics.powder: true; "
+                   "its substrate top is aligned with the scene's, particles not wholly inside the grid are carried "
+                   "through unchanged)")
     _output_args(s)
     s.set_defaults(func=_cmd_melt)
 

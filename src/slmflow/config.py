@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
-from typing import Any, ClassVar, Literal
+from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -103,18 +103,10 @@ class Physics(_Section):
     evaporation: bool = Field(True, description="evaporative heat loss at the metal surface (Eq. 11, last term)")
     radiation: bool = Field(True, description="radiative heat loss at the metal surface (Eq. 11)")
     convection: bool = Field(True, description="convective heat loss at the metal surface (Eq. 11)")
-    powder: bool = Field(False, description="powder particles from a pack/layer checkpoint — not yet implemented")
-
-    NOT_IMPLEMENTED: ClassVar[tuple[str, ...]] = ("powder",)
-
-    @model_validator(mode="after")
-    def _implemented(self) -> "Physics":
-        for key in self.NOT_IMPLEMENTED:
-            if getattr(self, key):
-                raise ValueError(f"{key} = true is not implemented in this version of slmflow; allowed: false "
-                                 f"(implemented terms: flow, surface_tension, marangoni, recoil, darcy, evaporation, "
-                                 f"radiation, convection)")
-        return self
+    powder: bool = Field(False, description="powder particles in the melt: the bed of a pack/layer checkpoint (slmflow melt "
+                         "--powder, or the study's bed) as the fictitious domain of the resolved CFD–DEM (paper §2.2–2.3): "
+                         "heated through, melted into the melt (powder.melting); with flow, obstacles to the melt. The "
+                         "particles stay at rest in this version (no fluid force on them, no DEM in the melt)")
 
 
 class Flow(_Section):
@@ -391,6 +383,16 @@ class SettleSection(_Section):
     check_every_us: float = Field(50.0, gt=0, description="how often the criteria are evaluated and progress shown [µs]")
 
 
+class MeltingSection(_Section):
+    """When a powder particle in the melt becomes melt (coupling/resolved.py; paper §2.2–2.3, steps 2–3)."""
+
+    criterion: Literal["any_cell_liquidus", "solidus_volume_fraction"] = Field(
+        "any_cell_liquidus", description="any_cell_liquidus: as soon as one of its cells is above the liquidus (the paper, "
+        "§2.2); solidus_volume_fraction: once solidus_volume_fraction of its volume is above the solidus")
+    solidus_volume_fraction: float = Field(0.5, gt=0, le=1, description="share of the particle's volume above the solidus that "
+                                           "melts it (criterion solidus_volume_fraction only) [-]")
+
+
 class PowderSettings(_Section):
     """The powder of a build, shared by the pack and layer stages and (with physics.powder) the melt."""
 
@@ -400,6 +402,7 @@ class PowderSettings(_Section):
     roller: RollerSection = Field(default_factory=RollerSection)
     gas: GasSection = Field(default_factory=GasSection)
     settle: SettleSection = Field(default_factory=SettleSection)
+    melting: MeltingSection = Field(default_factory=MeltingSection)
 
 
 class PowderScene(PowderSettings):

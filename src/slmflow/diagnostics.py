@@ -122,7 +122,7 @@ MELT_DIAGNOSTICS = {
 
 def melt_diagnostics(model, initial_energy: float) -> dict[str, float]:
     """One sample of MELT_DIAGNOSTICS (and its time) from a MeltModel; initial_energy [J] is Σ h·V at the start."""
-    T, a = model.T, model.alpha
+    T, a = model.T, model.metal
     metal = a >= 0.5
     L, W, D = melt_pool_size(T, a, model.grid.dx, model.material.spec.liquidus_K, model.bed_top)
     X, Y, _ = model.laser.path.position(model.time)

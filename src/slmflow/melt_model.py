@@ -10,13 +10,15 @@ import math
 
 import numpy as np
 
-from .config import UM, Scene
+from .config import UM, PowderSettings, Scene
+from .coupling.resolved import MeltingCriterion, PowderInGrid
+from .dem.engine import Particles
 from .flow.melt_flow import MeltFlow
 from .grid import Grid, metal_fraction_plate
 from .laser import LaserSource
 from .materials import Material, PropertyTables, build_tables, load_material
 from .operators import (ConductionOperator, EscapedMetalOperator, FlowOperator, LaserOperator, MeltState, Operator,
-                        SurfaceLossOperator, Tally)
+                        PowderMeltingOperator, SurfaceLossOperator, Tally)
 from .surface_losses import SurfaceLosses
 from .thermal import Conduction
 
@@ -29,8 +31,10 @@ class MeltModel:
     ``step(dt)`` applies the operators in this order; [§2.3 (n)] is the paper's solution step it carries out
     (steps marked — are not built in this version); an operator whose term is off is not in the list:
 
-    1. — particles: fluid force (Eq. 5) and DEM motion (Eq. 1), particle melting and its void fraction
-       turned into melt [§2.3 (2), (3), (7)]; the IB velocity correction [§2.3 (8)] (physics.powder)
+    1. ``particles`` (physics.powder): powder particles that meet the melting criterion at Tⁿ become melt,
+       their solid fraction φ_p turned into α1 at unchanged α' and enthalpy [§2.3 (2), (3)]
+       (coupling/resolved.py); — the fluid force (Eq. 5), DEM motion (Eq. 1) [§2.3 (7)] and the IB
+       velocity correction [§2.3 (8)] are not built in this version: the particles stay at rest
     2. ``laser``: source S1 at tⁿ from Tⁿ (Eq. 12–13) into the enthalpy [§2.3 (4)]
     3. ``surface_losses``: convection, radiation, evaporation at Tⁿ (Eq. 11), the ones switched on [§2.3 (4)]
     4. ``conduction``: conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11) [§2.3 (4)]
@@ -41,8 +45,9 @@ class MeltModel:
     6. ``escaped_metal`` (flow.lid = absorbing or flow.vaporize_above_K): metal in the top layer of cells
        leaves the domain (flow/lid.py), metal above the vapour limit leaves as vapour (flow/vapour.py)
 
-    then every operator syncs what it derives from the state (the conductivities and interface cells
-    follow a moved α1, the flow's active box the new melt). Verification cases may insert operators
+    then every operator syncs what it derives from the state (α' = α1 + φ_p, then the conductivities and
+    interface cells follow a moved α', the flow's active box the new melt). The energy equation, the laser
+    and the losses see α'; the flow sees α1. Verification cases may insert operators
     (``insert_after``), e.g. Dirichlet cells after conduction (verification/fixed_cells.py).
 
     The stable time step is the minimum over the operators' own limits, times numerics.cfl, and at most
@@ -51,7 +56,7 @@ class MeltModel:
 
     def __init__(self, scene: Scene, *, material: Material | None = None, tables: PropertyTables | None = None,
                  grid: Grid | None = None, T: np.ndarray | None = None, alpha: np.ndarray | None = None,
-                 enthalpy: np.ndarray | None = None, rate: float | None = None):
+                 enthalpy: np.ndarray | None = None, rate: float | None = None, particles: Particles | None = None):
         self.scene = scene
         self.material = material or load_material(scene.material)
         self.tables = tables or build_tables(self.material, dT=table_step(self.material))
@@ -60,25 +65,43 @@ class MeltModel:
         self.bed_top = scene.domain.substrate_um * UM
         alpha = metal_fraction_plate(self.grid, self.bed_top) if alpha is None else alpha
         T = np.full(self.grid.shape, scene.environment.initial_K) if T is None else T.copy()
-        self.conduction = Conduction(self.tables, self.grid.dx, alpha)
+        self.powder = self._powder(particles, alpha)
+        if self.powder is None:
+            phi, metal = np.zeros_like(alpha), alpha
+        else:
+            phi = self.powder.phi
+            metal = np.minimum(alpha + phi, 1.0)
+        self.conduction = Conduction(self.tables, self.grid.dx, metal)
         h = self.conduction.enthalpy(T) if enthalpy is None else enthalpy.copy()
         self.conduction.prepare(T, rate)
-        self.state = MeltState(enthalpy=h, T=T, alpha=alpha, eps_p=np.ones_like(alpha),
+        self.state = MeltState(enthalpy=h, T=T, alpha=alpha, particle_fraction=phi, metal=metal,
                                cell_volume=self.grid.cell_volume)
         self.laser = LaserSource(scene, self.grid, self.material, self.bed_top)
-        self.losses = SurfaceLosses(scene, self.material, self.tables, alpha, self.grid.dx)
+        self.losses = SurfaceLosses(scene, self.material, self.tables, metal, self.grid.dx)
         self.state.tally = Tally(lost={n: 0.0 for n in self.losses.names})
         self.flow = MeltFlow(scene, self.material, self.tables, self.grid.shape, self.grid.dx) if scene.physics.flow else None
         self.operators: list[Operator] = self._build_operators()
         self._sync()
 
+    def _powder(self, particles: Particles | None, alpha: np.ndarray) -> PowderInGrid | None:
+        """The bed on the grid (physics.powder), its particles in the grid's coordinates."""
+        if not self.scene.physics.powder:
+            return None
+        if particles is None:
+            raise ValueError("physics.powder = true: the melt model needs the bed's particles")
+        s = self.material.spec
+        m = (self.scene.powder or PowderSettings()).melting
+        crit = MeltingCriterion(m.criterion, m.solidus_volume_fraction, s.solidus_K, s.liquidus_K)
+        return PowderInGrid(particles, self.grid, crit, alpha)
+
     def _build_operators(self) -> list[Operator]:
-        ops: list[Operator] = [LaserOperator(self.laser)]
+        ops: list[Operator] = [] if self.powder is None else [PowderMeltingOperator(self.powder)]
+        ops.append(LaserOperator(self.laser))
         if self.losses.names:
             ops.append(SurfaceLossOperator(self.losses))
         ops.append(ConductionOperator(self.conduction))
         if self.flow is not None:
-            ops.append(FlowOperator(self.flow))
+            ops.append(FlowOperator(self.flow, powder=self.powder is not None))
             if self.flow.absorbing_lid or self.flow.vaporize_above_K is not None:
                 ops.append(EscapedMetalOperator(self.flow))
         return ops
@@ -92,7 +115,8 @@ class MeltModel:
     T = property(lambda self: self.state.T)
     enthalpy = property(lambda self: self.state.enthalpy)
     alpha = property(lambda self: self.state.alpha)
-    eps_p = property(lambda self: self.state.eps_p)
+    particle_fraction = property(lambda self: self.state.particle_fraction)
+    metal = property(lambda self: self.state.metal)
     tally = property(lambda self: self.state.tally)
 
     @property
@@ -128,6 +152,10 @@ class MeltModel:
         dt = self.scene.numerics.cfl * min(self.limits().values(), default=math.inf)
         cap = self.scene.numerics.dt_max_us
         return dt if cap is None else min(dt, cap * 1e-6)
+
+    def metal_volume(self) -> float:
+        """Σ (α1 + φ_p)·V [m³]: melt, bulk metal and powder (what the powder's melting conserves)."""
+        return float(self.state.alpha.sum() + self.state.particle_fraction.sum()) * self.grid.cell_volume
 
     def stored_energy(self) -> float:
         """Σ h·V [J] (enthalpy relative to the property tables' T_min)."""

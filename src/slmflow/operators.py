@@ -24,6 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .coupling.resolved import PowderInGrid
 from .errors import NumericalError
 from .flow.melt_flow import MeltFlow
 from .laser import LaserSource
@@ -40,6 +41,8 @@ class Tally:
     boundary: float = 0.0
     dissipated: float = 0.0
     ejected: float = 0.0            # enthalpy of the metal that left: through an absorbing lid, or as vapour
+    powder_melted_volume: float = 0.0  # volume of the powder particles turned into melt [m³]
+    powder_overlap_volume: float = 0.0  # the part of it that found its cells already full of melt (dropped) [m³]
     ejected_volume: float = 0.0     # its volume [m³]
     vaporized_volume: float = 0.0   # the part of it that left as vapour [m³]
 
@@ -54,8 +57,9 @@ class MeltState:
 
     enthalpy: np.ndarray            # volumetric enthalpy h [J/m³] (thermal.py)
     T: np.ndarray                   # temperature [K], T(h, α1)
-    alpha: np.ndarray               # metal volume fraction α1 [-]
-    eps_p: np.ndarray               # paper's ε_p: particle void fraction, 1 = no particle [-]
+    alpha: np.ndarray               # melt and bulk-metal volume fraction α1 [-] (the VOF's)
+    particle_fraction: np.ndarray   # φ_p = 1 − ε_p: volume fraction inside powder particles [-] (zeros without powder)
+    metal: np.ndarray               # α' = min(1, α1 + φ_p): the metal of the energy equation (α1 itself without powder)
     cell_volume: float              # [m³]
     time: float = 0.0               # [s]
     steps: int = 0
@@ -75,6 +79,32 @@ class Operator(Protocol):
     def sync(self, state: MeltState) -> None: ...
 
 
+class PowderMeltingOperator:
+    """Powder particles that meet the melting criterion at Tⁿ become melt (coupling/resolved.py): α1 gains
+    their fractions, φ_p loses them, α' and the enthalpy are unchanged (paper §2.3 steps 2–3). Its sync
+    keeps α' = min(1, α1 + φ_p) up to date for the operators after it."""
+
+    name = "particles"
+    terms = ("powder_melting",)
+
+    def __init__(self, powder: PowderInGrid):
+        self.powder = powder
+
+    def limits(self) -> dict[str, float]:
+        return {}
+
+    def apply(self, s: MeltState, dt: float) -> None:
+        V, V_over = self.powder.melt(s.T, s.alpha, s.time)
+        if V:
+            s.tally.powder_melted_volume += V
+            s.tally.powder_overlap_volume += V_over
+            s.metal_moved = True
+
+    def sync(self, s: MeltState) -> None:
+        if s.metal_moved:
+            np.minimum(s.alpha + s.particle_fraction, 1.0, out=s.metal)
+
+
 class LaserOperator:
     """Laser source S1 at tⁿ from Tⁿ (Eq. 12–13, laser.py) into the enthalpy."""
 
@@ -88,7 +118,7 @@ class LaserOperator:
         return {}
 
     def apply(self, s: MeltState, dt: float) -> None:
-        P = self.laser.deposit(s.time, dt, s.alpha, s.T, s.enthalpy)
+        P = self.laser.deposit(s.time, dt, s.metal, s.T, s.enthalpy)
         s.last_power = P
         s.tally.absorbed += P * dt
 
@@ -114,7 +144,7 @@ class SurfaceLossOperator:
 
     def sync(self, s: MeltState) -> None:
         if s.metal_moved:
-            self.losses.update(s.alpha)
+            self.losses.update(s.metal)
 
 
 class ConductionOperator:
@@ -150,8 +180,9 @@ class FlowOperator:
 
     name = "flow"
 
-    def __init__(self, flow: MeltFlow):
+    def __init__(self, flow: MeltFlow, powder: bool = False):
         self.flow = flow
+        self.powder = powder           # resting particles: obstacles to the flow, metal to the energy
         self.terms = tuple(flow.term_names)
 
     def limits(self) -> dict[str, float]:
@@ -164,7 +195,7 @@ class FlowOperator:
             self.flow.find_box(s.alpha, s.T)
         if self.flow.box is None:
             return
-        s.tally.dissipated += self.flow.step(s.alpha, s.T, s.enthalpy, dt)
+        s.tally.dissipated += self.flow.step(s.alpha, s.T, s.enthalpy, dt, s.particle_fraction if self.powder else None)
         s.metal_moved = True
 
     def sync(self, s: MeltState) -> None:

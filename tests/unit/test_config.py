@@ -29,7 +29,7 @@ def _bad(d, path, value):
     (("domain", "cell_um"), 20, "domain.cell_um = 20"),        # coarser than R0/4 = 10
     (("scan", "length_um"), 500, "leaves the domain"),
     (("scan", "start_um"), [60, 400], "leave the domain"),
-    (("physics", "powder"), True, "powder = true is not implemented"),
+    (("domain", "powder_layer_um"), 20, "needs physics.powder"),
     (("flow", "darcy_Ck"), 0, "flow.darcy_Ck = 0"),
     (("numerics", "dt_max_us"), -1, "numerics.dt_max_us = -1"),
 ])

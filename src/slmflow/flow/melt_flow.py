@@ -51,7 +51,8 @@ class MeltFlow:
     def __init__(self, scene: Scene, material: Material, tables: PropertyTables, shape: tuple[int, int, int], dx: float):
         ph, fl = scene.physics, scene.flow
         self.terms = FlowTerms(advection=True, surface_tension=ph.surface_tension, marangoni=ph.marangoni,
-                               recoil=ph.recoil, darcy=ph.darcy, gravity=fl.gravity_m_per_s2 > 0)
+                               recoil=ph.recoil, darcy=ph.darcy, gravity=fl.gravity_m_per_s2 > 0,
+                               particle_penalization=ph.powder)
         self.solver = FlowSolver(flow_properties(scene, material), self.terms, dx,
                                  pressure_tol=fl.pressure_tol, viscous_tol=fl.viscous_tol)
         self.tables = tables
@@ -99,9 +100,10 @@ class MeltFlow:
             E += E_vapour
         return V_lid, V_vapour, E
 
-    def step(self, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, dt: float) -> float:
+    def step(self, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, dt: float, phi: np.ndarray | None = None) -> float:
         """One flow step on the current box (find_box first); α1, the enthalpy hv and T updated in place. Returns the
-        viscous dissipation [J] added to hv."""
+        viscous dissipation [J] added to hv. phi: the resting powder particles' volume fraction (physics.powder):
+        obstacles to the flow (coupling/penalization.py), metal to the energy (T = T(h, min(1, α1 + φ_p)))."""
         box = self.box
         if box is None:
             for x in self.state.U:
@@ -115,6 +117,7 @@ class MeltFlow:
             U0.append(ub)
         tb = self.tables
         sweeps0 = self.solver.sweeps
+        phib = None if phi is None else phi[box].copy()
         for attempt in range(MAX_HALVINGS + 1):
             # the step size came from uⁿ; when the velocity it produces would break the advection CFL, the
             # step is redone from its start as 2, 4, … equal sub-steps (the gas next to a moving melt can
@@ -126,12 +129,13 @@ class MeltFlow:
             dissipated, ok, bad = 0.0, True, 0
             T_old = np.empty_like(Tb)
             for _ in range(n_sub):
-                self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT))
+                self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT), phib)
                 dissipated += self.solver.stats["dissipated_J"]
                 self.pressure_iterations += self.solver.stats["pressure_iterations"]
                 self.viscous_iterations += self.solver.stats["viscous_iterations"]
                 T_old[:] = Tb
-                bad = temperature_of(hb, f, T_old, tb.h1, tb.rho_c2, tb.T0, tb.dT, Tb)   # Tb ← T(h, α1)
+                metal = f if phib is None else np.minimum(f + phib, 1.0)
+                bad = temperature_of(hb, metal, T_old, tb.h1, tb.rho_c2, tb.T0, tb.dT, Tb)   # Tb ← T(h, α')
                 if bad or not math.isfinite(self.solver.umax) or \
                         dt / n_sub > self.solver.limits(st).get("advection", math.inf):
                     ok = False

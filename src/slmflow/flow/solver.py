@@ -6,7 +6,7 @@ or a verification case's box).
 
 1. properties at tⁿ: ρ = α1ρ1 + (1 − α1)ρ2 and μ = α1μ1(T) + (1 − α1)μ2 (Eq. 7, 14) in the cells; face
    densities ρ_f (projection.face_density); the sum D_f of the active implicit dampings on the faces
-   (terms.Damping: Darcy, darcy.py)
+   (terms.Damping: Darcy, darcy.py; the resting powder particles' penalization, coupling/penalization.py)
 2. face forces of the active terms (terms.FaceForce), each times 2ρ_f/(ρ1 + ρ2) (Eq. 8): the capillary
    ones, surface tension (balanced-force CSF, height-function κ) and Marangoni stress, summed and freed of
    their net force on each free body of metal (surface_tension.py); then the recoil pressure
@@ -37,6 +37,7 @@ from typing import Callable
 import numpy as np
 
 from ..constants import STANDARD_GRAVITY
+from ..coupling.penalization import ParticlePenalization
 from .curvature import curvature
 from .darcy import DarcyDamping
 from .energy_advection import dissipation, energy_sweep, temperature_of
@@ -83,6 +84,7 @@ class FlowTerms:
     recoil: bool = True
     darcy: bool = True
     gravity: bool = True
+    particle_penalization: bool = False     # resting powder particles in the flow (physics.powder)
 
 
 @dataclass
@@ -126,6 +128,8 @@ class FlowSolver:
         if terms.recoil:
             self.face_forces.append(RecoilForce())
         self.dampings: list[Damping] = [DarcyDamping(props.K_c, props.C_k)] if terms.darcy else []
+        if terms.particle_penalization:
+            self.dampings.append(ParticlePenalization(props.K_c, props.C_k))
         self._vof: dict[tuple, VOFAdvection] = {}
         self.sweeps = 0
         self.force_accel = 0.0
@@ -208,14 +212,16 @@ class FlowSolver:
         PressureSolver(tuple(1.0 / r for r in rho_f), self.dx).solve(div, p, tol=self.pressure_tol)
         state.p[:] = p - p.mean()
 
-    def step(self, state: FlowState, f: np.ndarray, T: np.ndarray, dt: float, energy: Energy | None = None) -> None:
-        """Advance state, f (α1) and energy.hv by dt in place (module docstring, steps 1–7)."""
+    def step(self, state: FlowState, f: np.ndarray, T: np.ndarray, dt: float, energy: Energy | None = None,
+             particles: np.ndarray | None = None) -> None:
+        """Advance state, f (α1) and energy.hv by dt in place (module docstring, steps 1–7). particles: the
+        powder particles' volume fraction φ_p (melt_model: the energy's metal is then α' = min(1, α1 + φ_p))."""
         pr, dx, tm = self.props, self.dx, self.terms
         U, p = state.U, state.p
         # 1. properties
         rho_f = face_density(f, pr.rho1, pr.rho2)
         mu = f * pr.mu1_of_T(T) + (1.0 - f) * pr.mu2
-        ctx = FaceContext(f, T, rho_f, dx, pr)
+        ctx = FaceContext(f, T, rho_f, dx, pr, particles)
         D_f = self.damping(ctx)
         # 2. surface forces
         F = self.surface_forces(ctx)
@@ -261,7 +267,8 @@ class FlowSolver:
         def hook(axis, Ua, flux, c, r):
             if energy is not None:
                 energy_sweep(energy.hv, T_cur, T, c, Ua, flux, axis, r, energy.H1, energy.c2, energy.T0, energy.dT)
-                temperature_of(energy.hv, f, T_cur, energy.H1, energy.c2, energy.T0, energy.dT, T_nxt)
+                metal = f if particles is None else np.minimum(f + particles, 1.0)
+                temperature_of(energy.hv, metal, T_cur, energy.H1, energy.c2, energy.T0, energy.dT, T_nxt)
                 T_cur[:] = T_nxt
             if tm.advection:
                 momentum_sweep(U, adv_U, mass, axis, flux, c, r, pr.rho1, pr.rho2)

@@ -4,7 +4,8 @@
   recoil). The solver sums the active ones and weights them by 2ρ_f/(ρ1 + ρ2); a force marked
   ``capillary`` is internal to a body of metal, so the sum of the capillary forces has its net force on
   each free body removed (surface_tension.remove_net_force) before the others are added.
-- :class:`Damping`: an implicit linear damping −D u (Eq. 8: Darcy; next, the particles' forcing). The
+- :class:`Damping`: an implicit linear damping −D u (Eq. 8: Darcy; the resting particles'
+  penalization, coupling/penalization.py). The
   solver adds the sum of the active coefficients D_f to the viscous solve's diagonal and to the
   projection's β = 1/(ρ_f + Δt D_f), so a damping imposes no time-step limit.
 
@@ -23,10 +24,12 @@ if TYPE_CHECKING:
 
 
 class FaceContext:
-    """What the face terms of one step read: α1 `f`, T, the face densities, the cell size `dx`."""
+    """What the face terms of one step read: α1 `f`, T, the face densities, the cell size `dx`, and the
+    powder particles' volume fraction `phi` (None without powder)."""
 
-    def __init__(self, f: np.ndarray, T: np.ndarray, rho_f: Sequence[np.ndarray], dx: float, props: "FlowProperties"):
-        self.f, self.T, self.rho_f, self.dx, self.props = f, T, rho_f, dx, props
+    def __init__(self, f: np.ndarray, T: np.ndarray, rho_f: Sequence[np.ndarray], dx: float, props: "FlowProperties",
+                 phi: np.ndarray | None = None):
+        self.f, self.T, self.rho_f, self.dx, self.props, self.phi = f, T, rho_f, dx, props, phi
         self._fm: np.ndarray | None = None
 
     @property

@@ -19,7 +19,7 @@ from .. import __version__
 from ..errors import InputError
 from ..grid import Grid
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2       # 2: melt.nc holds particle_fraction (was eps_p) and the powder particles
 REQUIRED_ATTRS = ("slmflow_version", "schema_version", "git_commit", "stage", "config_json",
                   "simulated_time_s", "steps", "wall_time_s")
 

@@ -33,6 +33,7 @@ import xarray as xr
 from ..diagnostics import MELT_DIAGNOSTICS
 from ..errors import InputError
 from .checkpoint import global_attrs, grid_coords, read_checkpoint, write_checkpoint
+from .particles import particle_vars
 
 log = logging.getLogger("slmflow.melt")
 
@@ -48,6 +49,15 @@ def has_flow(m) -> bool:
 
 def always(m) -> bool:
     return True
+
+
+def has_powder(m) -> bool:
+    return m.powder is not None
+
+
+def moves_metal(m) -> bool:
+    """α1 changes during the run (the flow moves it, melting powder adds to it)."""
+    return has_flow(m) or has_powder(m)
 
 
 @dataclass(frozen=True)
@@ -75,9 +85,19 @@ def _field(name, dims, units, long_name, get, when=always) -> StateField:
     return StateField(name, dims, units, long_name, get, _into(get), when)
 
 
+PARTICLE = ("particle",)
+
+
 STATE_FIELDS: tuple[StateField, ...] = (
     _field("alpha1", CELLS, "1", "metal volume fraction α1", lambda m: m.alpha),
-    _field("eps_p", CELLS, "1", "particle void fraction ε_p (paper: 1 outside DEM particles)", lambda m: m.eps_p),
+    _field("particle_fraction", CELLS, "1", "volume fraction inside powder particles φ_p = 1 − ε_p (paper's ε_p is the "
+           "void fraction: 1 outside particles)", lambda m: m.particle_fraction, has_powder),
+    _field("particle_state", PARTICLE, "1", "0 = powder, 1 = melted (turned into melt), 2 = outside the melt grid "
+           "(carried through)", lambda m: m.powder.state, has_powder),
+    _field("particle_melt_time", PARTICLE, "s", "simulated time the particle turned into melt (NaN: it did not)",
+           lambda m: m.powder.melt_time, has_powder),
+    _field("particle_solidus_fraction_peak", PARTICLE, "1", "largest volume fraction of the particle above the solidus "
+           "so far (> 0 and still powder: partially melted)", lambda m: m.powder.solidus_fraction_peak, has_powder),
     _field("state_T", CELLS, "K", "temperature at simulated_time_s (restart state)", lambda m: m.T),
     _field("state_h", CELLS, "J m-3", "volumetric enthalpy at simulated_time_s (restart state)", lambda m: m.enthalpy),
     _field("state_w", ("z_face", "y", "x"), "m s-1", "vertical velocity w on the z faces (restart state)",
@@ -121,6 +141,8 @@ STATE_ATTRS: tuple[StateAttr, ...] = tuple(make(name) for name, make in (
     ("ejected_J", _attr_of("tally.ejected")),
     ("ejected_volume_m3", _attr_of("tally.ejected_volume")),
     ("vaporized_volume_m3", _attr_of("tally.vaporized_volume")),
+    ("powder_melted_volume_m3", _attr_of("tally.powder_melted_volume", float, has_powder)),
+    ("powder_overlap_volume_m3", _attr_of("tally.powder_overlap_volume", float, has_powder)),
     ("dt_rate_per_s", _attr_of("conduction.rate")),
     ("flow_steps", _attr_of("flow.flow_steps", int, has_flow)),
     ("flow_active_cells", _attr_of("flow.active_cells", int, has_flow)),
@@ -134,7 +156,9 @@ STATE_ATTRS: tuple[StateAttr, ...] = tuple(make(name) for name, make in (
 #: Fields stored along time at every checkpoint: name, units, long name, get, when.
 SNAPSHOT_FIELDS: tuple[StateField, ...] = (
     _field("T", CELLS, "K", "temperature (snapshot)", lambda m: m.T),
-    _field("alpha1_snap", CELLS, "1", "metal volume fraction α1 (snapshot)", lambda m: m.alpha, has_flow),
+    _field("alpha1_snap", CELLS, "1", "metal volume fraction α1 (snapshot)", lambda m: m.alpha, moves_metal),
+    _field("particle_fraction_snap", CELLS, "1", "volume fraction inside powder particles φ_p (snapshot)",
+           lambda m: m.particle_fraction, has_powder),
 )
 
 
@@ -190,8 +214,9 @@ class MeltRecord:
     """What a run of the melt stage writes besides the model's state: diagnostics, the peak temperature,
     the snapshots (on disk), and the files they go to (module docstring)."""
 
-    def __init__(self, model, out: Path, start_label: str):
+    def __init__(self, model, out: Path, start_label: str, extra_attrs: dict | None = None):
         self.model, self.out, self.start_label = model, Path(out), start_label
+        self.extra_attrs = dict(extra_attrs or {})
         self.restart, self.snapshots = restart_path(self.out), snapshots_path(self.out)
         self.diag: dict[str, list[float]] = {k: [] for k in ["time", *MELT_DIAGNOSTICS]}
         self.T_peak: np.ndarray | None = None
@@ -209,6 +234,11 @@ class MeltRecord:
             ds = read_checkpoint(self.restart, STAGE)
             same = ds.attrs["config_hash"] == m.scene.config_hash() and ds.attrs["start_file"] == self.start_label
             n = int(ds.attrs["snapshots"])
+            missing = [f.name for f in STATE_FIELDS if f.when(m) and f.name not in ds.variables]
+            if missing:
+                raise KeyError(f"variables {', '.join(missing)} missing")
+            if same and has_powder(m):
+                same = ds.sizes.get("particle", -1) == m.powder.p.n
             if same:
                 with netCDF4.Dataset(self.snapshots) as nc:
                     same = nc.dimensions["time"].size >= n and nc.getncattr("config_hash") == m.scene.config_hash()
@@ -266,8 +296,9 @@ class MeltRecord:
         """Add the final state, diagnostics and attributes to the snapshot file and rename it to `out`."""
         ds = self.dataset(wall, complete=True)
         with netCDF4.Dataset(self.snapshots, "a") as nc:
-            if "diag_time" not in nc.dimensions:
-                nc.createDimension("diag_time", ds.sizes["diag_time"])
+            for dim in ("diag_time", "particle"):
+                if dim in ds.sizes and dim not in nc.dimensions:
+                    nc.createDimension(dim, ds.sizes[dim])
             for name, v in ds.variables.items():
                 if name not in ("x", "y", "z", "x_face", "y_face", "z_face"):
                     _put(nc, name, v.dims, v.values, v.attrs)
@@ -294,7 +325,17 @@ class MeltRecord:
                             complete=int(complete), start_file=self.start_label,
                             active_terms=" ".join(m.active_terms), initial_energy_J=self.E0,
                             bed_top_m=m.bed_top, liquidus_K=m.material.spec.liquidus_K, cells=m.grid.ncells,
-                            t_end_s=sc.t_end_s, snapshots=self.n_snapshots, **state_attrs(m))
+                            t_end_s=sc.t_end_s, snapshots=self.n_snapshots, **self.extra_attrs, **self._powder_attrs(),
+                            **state_attrs(m))
+
+    def _powder_attrs(self) -> dict:
+        m = self.model
+        if not has_powder(m):
+            return {}
+        c = m.powder.counts()
+        return {"powder_trimmed_volume_m3": m.powder.trimmed_volume,
+                "particles_in_grid": c["powder"] + c["melted"], "particles_melted": c["melted"],
+                "particles_outside": c["outside"]}
 
     def dataset(self, wall: float, complete: bool) -> xr.Dataset:
         """The state table, the diagnostics and T_peak as a Dataset (the restart file; the final file's
@@ -303,6 +344,8 @@ class MeltRecord:
         coords["diag_time"] = xr.DataArray(np.array(self.diag["time"]), dims=("diag_time",),
                                            attrs={"units": "s", "long_name": "simulated time of the diagnostics samples"})
         data = state_arrays(self.model)
+        if has_powder(self.model):          # the bed's particles, in the melt grid's coordinates
+            data.update(particle_vars(self.model.powder.p))
         data["T_peak"] = (CELLS, self.T_peak.astype(np.float32),
                           {"units": "K", "long_name": "highest temperature at the diagnostics samples so far"})
         for k, (u, ln) in MELT_DIAGNOSTICS.items():

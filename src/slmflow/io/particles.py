@@ -23,17 +23,10 @@ PARTICLE_VARS = ("px", "py", "pz", "vx", "vy", "vz", "wx", "wy", "wz", "radius",
 PARTICLE_STAGES = ("pack", "layer", "replace")
 
 
-def bed_dataset(run, stage: str, layer_top_m: float, extra: dict) -> xr.Dataset:
-    """The particle checkpoint of a DEM run (dem/process.Run): particles, profile, attributes."""
-    d, sc = run.dem, run.scene
-    p = d.p
-    sub = sc.domain.substrate_um * UM
-    dz = PROFILE_SLAB_DIAMETERS * sc.psd.mean_diameter_um * UM
-    edges = np.arange(sub, max(layer_top_m, float((p.pos[:, 2] + p.rad).max()) if p.n else sub) + dz, dz)
-    Lx, Ly = (L * UM for L in sc.domain.size_um[:2])
-    prof = bed.slab_profile(p.pos[:, 2].copy(), p.rad, edges) / (Lx * Ly * dz)
+def particle_vars(p: Particles) -> dict[str, xr.DataArray]:
+    """The PARTICLE_VARS of particles p on the ``particle`` dimension."""
     pv = lambda a, u, ln: xr.DataArray(a, dims=("particle",), attrs={"units": u, "long_name": ln})  # noqa: E731
-    data = {
+    return {
         "px": pv(p.pos[:, 0], "m", "particle centre x"), "py": pv(p.pos[:, 1], "m", "particle centre y"),
         "pz": pv(p.pos[:, 2], "m", "particle centre z"),
         "vx": pv(p.vel[:, 0], "m s-1", "velocity x"), "vy": pv(p.vel[:, 1], "m s-1", "velocity y"),
@@ -43,8 +36,31 @@ def bed_dataset(run, stage: str, layer_top_m: float, extra: dict) -> xr.Dataset:
         "radius": pv(p.rad, "m", "particle radius"),
         "particle_id": pv(p.pid, "1", "particle id (stable across stages)"),
         "fixed": pv(p.fixed.astype(np.int8), "1", "1 = fixed (solidified track), 0 = free powder"),
-        "packing_fraction": xr.DataArray(prof, dims=("z_bin",), attrs={"units": "1", "long_name": "solid fraction of the slab over the whole box"}),
     }
+
+
+def write_particles(p: Particles, out: str | Path, stage: str, config_json: str, substrate_top_m: float) -> None:
+    """A bare particle checkpoint (no packing profile, no DEM statistics): a bed made by hand, for
+    verification cases and tests."""
+    ds = xr.Dataset(particle_vars(p))
+    ds.attrs.update(global_attrs(stage, config_json, 0.0, 0, 0.0, density_kg_per_m3=p.density,
+                                 substrate_top_m=substrate_top_m))
+    write_checkpoint(ds, out)
+
+
+def bed_dataset(run, stage: str, layer_top_m: float, extra: dict) -> xr.Dataset:
+    """The particle checkpoint of a DEM run (dem/process.Run): particles, profile, attributes."""
+    d, sc = run.dem, run.scene
+    p = d.p
+    sub = sc.domain.substrate_um * UM
+    dz = PROFILE_SLAB_DIAMETERS * sc.psd.mean_diameter_um * UM
+    edges = np.arange(sub, max(layer_top_m, float((p.pos[:, 2] + p.rad).max()) if p.n else sub) + dz, dz)
+    Lx, Ly = (L * UM for L in sc.domain.size_um[:2])
+    prof = bed.slab_profile(p.pos[:, 2].copy(), p.rad, edges) / (Lx * Ly * dz)
+    data = particle_vars(p)
+    data.update({
+        "packing_fraction": xr.DataArray(prof, dims=("z_bin",), attrs={"units": "1", "long_name": "solid fraction of the slab over the whole box"}),
+    })
     coords = {"z_bin": xr.DataArray(0.5 * (edges[1:] + edges[:-1]), dims=("z_bin",), attrs={"units": "m", "long_name": "slab centre height", "axis": "Z", "positive": "up"})}
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(global_attrs(stage, sc.config_json(), d.time, d.steps, wallclock.perf_counter() - run.t0,
@@ -72,3 +88,14 @@ def read_particles(path: str | Path) -> tuple[Particles, xr.Dataset]:
                          pid=ds["particle_id"].values.astype(np.int64), fixed=ds["fixed"].values.astype(bool),
                          vel=np.stack([g("vx"), g("vy"), g("vz")], axis=1), omg=np.stack([g("wx"), g("wy"), g("wz")], axis=1))
     return p, ds
+
+
+def bed_in_grid(path: str | Path, substrate_top_m: float) -> tuple[Particles, float]:
+    """The particles of a pack/layer checkpoint in a melt grid's coordinates, and the z shift [m] applied:
+    x and y share the origin (the boxes' corner), z is shifted so that the bed's substrate top meets the
+    grid's (`substrate_top_m`)."""
+    p, ds = read_particles(path)
+    shift = substrate_top_m - float(ds.attrs["substrate_top_m"])
+    pos = p.pos.copy()
+    pos[:, 2] += shift
+    return Particles(pos, p.vel, p.omg, p.rad, p.pid, p.fixed, p.density), shift

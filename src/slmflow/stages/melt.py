@@ -17,10 +17,12 @@ from pathlib import Path
 import numba
 
 from .. import simulation
-from ..config import US, Scene
+from ..config import UM, US, Scene
 from ..diagnostics import metal_at_lid
+from ..errors import InputError
 from ..io.checkpoint import check_grid, read_checkpoint
 from ..io.melt_checkpoint import MeltRecord, restart_path, snapshots_path
+from ..io.particles import bed_in_grid
 from ..melt_model import MeltModel
 
 log = logging.getLogger("slmflow.melt")
@@ -31,9 +33,11 @@ DEFAULT_DIAG_PER_CHECKPOINT = 10
 __all__ = ["run_melt", "restart_path", "snapshots_path"]
 
 
-def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, progress: bool | None = None,
-             halt_after: int | None = None) -> Path:
+def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, powder: str | Path | None = None,
+             progress: bool | None = None, halt_after: int | None = None) -> Path:
     """Run the melt stage of `scene` into `out` (see the module docstring). Returns `out`.
+
+    powder: the pack or layer checkpoint whose particles are the powder in the melt (physics.powder).
 
     halt_after: stop (as if interrupted) after writing this many restart points in this call; for tests.
     """
@@ -42,14 +46,24 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
     if scene.numerics.threads:
         numba.set_num_threads(min(scene.numerics.threads, numba.config.NUMBA_NUM_THREADS))
     # read
-    model = MeltModel(scene)
+    particles, extra = None, {}
+    if scene.physics.powder != (powder is not None):
+        raise InputError("physics.powder = true needs the powder bed (slmflow melt SCENE --powder pack.nc)"
+                         if powder is None else f"--powder {powder}: the scene has physics.powder = false; set it true")
+    if powder is not None:
+        particles, shift = bed_in_grid(powder, scene.domain.substrate_um * UM)
+        extra = {"powder_file": str(powder), "powder_z_shift_m": shift}
+    model = MeltModel(scene, particles=particles)
     start_label = ""
     if start is not None:
         ds0 = read_checkpoint(start, require=("state_T",))
         check_grid(ds0, model.grid, start)
-        model = MeltModel(scene, material=model.material, tables=model.tables, T=ds0["state_T"].values)
+        model = MeltModel(scene, material=model.material, tables=model.tables, T=ds0["state_T"].values,
+                          particles=particles)
         start_label = str(start)
-    rec = MeltRecord(model, out, start_label)
+    if powder is not None:
+        start_label += f" powder={powder}"
+    rec = MeltRecord(model, out, start_label, extra)
     if rec.resume():
         log.info("resuming from %s at t = %.3f µs (step %d)", rec.restart, model.time / US, model.steps)
     else:
@@ -79,6 +93,10 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
     wall = rec.wall_before + wallclock.perf_counter() - t_wall
     rec.finish(wall)
     log.info("wrote %s (%d steps, %.1f s wall)", out, model.steps, wall)
+    if model.powder is not None:
+        c = model.powder.counts()
+        log.info("powder: %d particles in the melt grid, %d melted, %d outside it (carried through)",
+                 c["powder"] + c["melted"], c["melted"], c["outside"])
     lid = metal_at_lid(model.alpha)
     if lid:
         log.warning("metal reached the domain's lid in %d cells of its top layer: the box is too low for this "
