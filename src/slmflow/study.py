@@ -38,6 +38,9 @@ class StudySpec(BaseModel):
     description: str = Field("", description="one paragraph for the report")
     base: dict[str, Any] = Field(..., description="the base scene (see config/README.md)")
     sweep: dict[str, list[Any]] = Field(default_factory=dict, description="dotted scene key → list of values")
+    extra_cases: list[dict[str, Any]] = Field(default_factory=list, description="cases beyond the sweep's grid, each a "
+                                              "mapping dotted scene key → value applied over the base (the sweep's axes "
+                                              "take the base's values unless named)")
     powder: dict[str, Any] | None = Field(None, description="the build's powder (stages pack and layer, and the cases' "
                                           "scene.powder): a powder scene whose material and domain default to the base's")
     powder_layers: int = Field(1, ge=0, description="layer stages after pack (each spreads one new layer)")
@@ -107,8 +110,8 @@ def load_study(path: str | Path) -> Study:
     if powder is not None and "powder" in spec.base:
         raise InputError(f"{path}: base.powder and a powder: section: give the build's powder settings once, in powder:")
     cases = []
-    for combo in itertools.product(*(spec.sweep[k] for k in keys)):
-        overrides = dict(zip(keys, combo))
+    grid = [dict(zip(keys, combo)) for combo in itertools.product(*(spec.sweep[k] for k in keys))]
+    for overrides in grid + [dict(x) for x in spec.extra_cases]:
         tree = copy.deepcopy(spec.base)
         if powder is not None:             # one build: every case's scene carries the powder of the pack and layers
             tree["powder"] = powder.settings.model_dump(mode="json")
@@ -116,10 +119,13 @@ def load_study(path: str | Path) -> Study:
             _set_dotted(tree, k, v, str(path))
         label = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "base"
         scene = validate_scene(tree, f"{path} [{label}]")
+        if scene.physics.powder and powder is None:
+            raise InputError(f"{path} [{label}]: physics.powder = true needs the study's powder: section (the bed it melts)")
         cases.append(Case(case_id(overrides), overrides, scene))
     ids = [c.id for c in cases]
     if len(set(ids)) != len(ids):
-        raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis)")
+        raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis, or an extra case "
+                         f"equal to another)")
     study = Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0)
     for name in sorted(study.materials()):     # a material no stage can load makes the study invalid too
         load_material(name)

@@ -44,6 +44,14 @@ def layer_below(wildcards):
     return f"{RESULTS}/powder/pack.nc" if n == 1 else f"{RESULTS}/powder/layer{n - 1:02d}.nc"
 
 
+def melt_bed(wildcards):
+    """The powder bed a melt case melts (physics.powder): the pack for layer00, else the layer of that number."""
+    if not STUDY.case(wildcards.case).scene.physics.powder:
+        return []
+    n = int(wildcards.layer[5:])
+    return f"{RESULTS}/powder/pack.nc" if n == 0 else f"{RESULTS}/powder/layer{n:02d}.nc"
+
+
 wildcard_constraints:
     case=r"c[0-9a-f]{10}",
     layer=r"layer\d\d",

@@ -18,13 +18,16 @@ rule scene:
 
 rule melt:
     input:
-        f"{RESULTS}/{{case}}/scene.yaml",
+        scene=f"{RESULTS}/{{case}}/scene.yaml",
+        bed=melt_bed,
     output:
         f"{RESULTS}/{{case}}/{{layer}}/melt.nc",
     log:
         f"{RESULTS}/logs/{{case}}/{{layer}}/melt.log",
     benchmark:
         f"{RESULTS}/benchmarks/{{case}}/{{layer}}/melt.tsv"
+    params:
+        powder=lambda wc, input: f"--powder {input.bed}" if input.bed else "",
     threads: 1
     resources:
         mem_mb=4000,
@@ -34,7 +37,7 @@ rule melt:
         # an interrupted run leaves melt.restart.nc next to the output; the rerun resumes from it. Numba
         # gets the threads Snakemake grants the job (by default it takes every core, and --cores 2 then ran
         # two jobs of two spinning OpenMP threads each on two cores)
-        "NUMBA_NUM_THREADS={threads} slmflow melt {input} --out {output} --no-progress > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} slmflow melt {input.scene} {params.powder} --out {output} --no-progress > {log} 2>&1"
 
 
 rule metrics:

@@ -19,6 +19,9 @@ centre sections' d_m between neighbouring tracks.
 Process regime (regime.py): lack of fusion, conduction, keyhole or balling by stated criteria, or
 domain_bound.
 
+Pores and powder (powder.py): enclosed gas regions (count, volume, porosity) for every case; with powder,
+the particles melted, partially melted and sticking to the track.
+
 Domain-bound flag: ``domain_bound`` is true when the pool's quasi-steady width or length comes within
 DOMAIN_MARGIN_CELLS of the domain's, or metal sits in the top layer of cells at the end
 (diagnostics.metal_at_lid: spatter on the closed lid): the size is then the domain's, not the physics',
@@ -38,7 +41,7 @@ from ..config import UM, Scene, validate_scene
 from ..diagnostics import metal_at_lid
 from ..io.checkpoint import read_checkpoint
 from ..laser import ScanPath
-from . import regime, surface
+from . import powder, regime, surface
 
 #: Fraction of the last track after which the pool is taken as quasi-steady.
 QUASI_STEADY_FROM = 0.5
@@ -91,6 +94,11 @@ def melt_metrics(ds: xr.Dataset, field: tuple[np.ndarray, np.ndarray] | None = N
     layer = st.regime_layer_um or (scene.domain.powder_layer_um or regime.REFERENCE_LAYER_UM)
     out["regime"] = regime.classify(out["depth_um"], out["width_um"], out["continuity"], layer,
                                     st.keyhole_depth_to_width, st.min_continuity, out["domain_bound"])
+    Tl = float(ds.attrs["liquidus_K"])
+    out["powder"] = scene.physics.powder
+    out.update(powder.pore_metrics(ds, scene, Tl))
+    if "particle_state" in ds:
+        out.update(powder.particle_metrics(ds, scene, Tl))
     return out
 
 
