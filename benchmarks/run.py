@@ -35,6 +35,10 @@
     recoil-at-boiling study's 300 W uniform case, 10 µm; ~60 s), iterations per solve (mean, median, 99th
     percentile, largest) and the cost of a solve (build + solve) in plain-stencil sweeps of its own box,
     beside the calm box of (h) → benchmarks/out/pressure_keyhole.csv.
+(o) Powder in the melt (verification/powder.py: a 300 W track over a touching 30 µm lattice bed, 60 µs) at
+    8, 5 and 4 µm: pool width and depth and particles melted against 4 µm, wall time; the operators' and the
+    penalization's shares of a step; the coupled step against the bare-plate flow step on the same 5 µm
+    grid → benchmarks/out/powder_track.csv (~6 min).
 """
 
 from __future__ import annotations
@@ -855,6 +859,92 @@ def keyhole_pressure() -> None:
 
 #: The parts of `make bench`, in the order a full run takes them: letter → (title, function of the triad
 #: bandwidth measured at the start, or of nothing).
+POWDER_LADDER_CELLS_UM = (8.0, 5.0, 4.0)
+#: Diagnostics sample interval of (o) [s]: the pool reported is the largest over the samples.
+POWDER_SAMPLE_S = 5e-6
+
+
+def _powder_track_run(dx: float, powder: bool) -> dict:
+    """(o): one run of the powder hard case (or the same track on the bare plate), timed per operator."""
+    from slmflow.config import validate_scene
+    from slmflow.coupling.penalization import ParticlePenalization
+    from slmflow.diagnostics import melt_pool_size
+    from slmflow.melt_model import MeltModel
+    from slmflow.verification.powder import lattice_bed, powder_track_scene
+    d = powder_track_scene(cell_um=dx)
+    d["physics"]["powder"] = powder
+    if not powder:
+        d["domain"]["powder_layer_um"] = 0
+    sc = validate_scene(d)
+    t0 = time.perf_counter()
+    m = MeltModel(sc, particles=lattice_bed((160, 160), 40, 30) if powder else None)
+    setup = time.perf_counter() - t0
+    spent = {op.name: 0.0 for op in m.operators}
+    for op in m.operators:
+        def timed(s, dt, _apply=op.apply, _name=op.name):
+            t = time.perf_counter()
+            _apply(s, dt)
+            spent[_name] += time.perf_counter() - t
+        op.apply = timed
+    pen = [0.0]
+    fc = ParticlePenalization.face_coefficient
+
+    def timed_pen(self, ctx):
+        t = time.perf_counter()
+        out = fc(self, ctx)
+        pen[0] += time.perf_counter() - t
+        return out
+    ParticlePenalization.face_coefficient = timed_pen
+    W = D = 0.0
+    next_sample = POWDER_SAMPLE_S
+    t0 = time.perf_counter()
+    try:
+        while m.time < sc.t_end_s * (1 - 1e-12):
+            m.step(min(m.stable_dt(), sc.t_end_s - m.time))
+            if m.time >= next_sample * (1 - 1e-12):
+                _, w, dd = melt_pool_size(m.T, m.metal, m.grid.dx, m.material.spec.liquidus_K, m.bed_top)
+                W, D = max(W, w), max(D, dd)
+                next_sample += POWDER_SAMPLE_S
+    finally:
+        ParticlePenalization.face_coefficient = fc
+    wall = time.perf_counter() - t0
+    flow_steps = m.flow.flow_steps
+    return {"cell_um": dx, "powder": powder, "cells": m.grid.ncells, "steps": m.steps, "flow_steps": flow_steps,
+            "setup_s": setup, "wall_s": wall, "flow_s_per_step": spent["flow"] / max(flow_steps, 1),
+            "share_particles": spent.get("particles", 0.0) / wall, "share_flow": spent["flow"] / wall,
+            "share_penalization": pen[0] / wall, "width_um": W * 1e6, "depth_um": D * 1e6,
+            "particles_melted": m.powder.counts()["melted"] if powder else 0,
+            "particles": m.powder.p.n if powder else 0}
+
+
+def powder_track_bench() -> None:
+    """(o), see the module docstring."""
+    import pandas as pd
+    rows = []
+    for dx in POWDER_LADDER_CELLS_UM:
+        r = _powder_track_run(dx, True)
+        rows.append(r)
+        print(f"  {dx:g} µm: {r['cells']} cells, {r['steps']} steps ({r['flow_steps']} with flow), {r['wall_s']:.0f} s "
+              f"(+{r['setup_s']:.1f} s setup and voxelisation); pool W×D {r['width_um']:.1f}×{r['depth_um']:.1f} µm, "
+              f"{r['particles_melted']}/{r['particles']} particles melted; shares of the run: particles "
+              f"{r['share_particles']:.1%}, flow {r['share_flow']:.1%} (penalization {r['share_penalization']:.1%})",
+              flush=True)
+    ref = rows[-1]
+    for r in rows[:-1]:
+        print(f"  {r['cell_um']:g} µm vs {ref['cell_um']:g} µm: width {r['width_um'] / ref['width_um'] - 1:+.1%}, depth "
+              f"{r['depth_um'] / ref['depth_um'] - 1:+.1%}, melted {r['particles_melted'] - ref['particles_melted']:+d} "
+              f"at {r['wall_s'] / ref['wall_s']:.2f}× the cost")
+    bare = _powder_track_run(5.0, False)
+    rows.append(bare)
+    coupled = next(r for r in rows if r["cell_um"] == 5.0 and r["powder"])
+    print(f"  5 µm flow step: {coupled['flow_s_per_step'] * 1e3:.1f} ms with powder, {bare['flow_s_per_step'] * 1e3:.1f} ms "
+          f"on the bare plate: {coupled['flow_s_per_step'] / bare['flow_s_per_step']:.2f}× (target ≤ 2×); whole run "
+          f"{coupled['wall_s']:.0f} s against {bare['wall_s']:.0f} s ({coupled['steps']} against {bare['steps']} steps)")
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(OUT / "powder_track.csv", index=False, float_format="%.6g")
+    print(f"  wrote {OUT / 'powder_track.csv'}")
+
+
 PARTS = {
     "b": ("thermal step on the paper's 180×100×55 grid", lambda bw: thermal_step_speed()),
     "c": ("DEM speed", lambda bw: dem_speed()),
@@ -870,6 +960,7 @@ PARTS = {
     "l": ("speed vs error: the implicit viscous solve's tolerance", lambda bw: tolerance_ladder("viscous")),
     "m": ("hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm", lambda bw: hard_case_solid_viscosity()),
     "n": ("the pressure solve on a keyhole track", lambda bw: keyhole_pressure()),
+    "o": ("powder in the melt: grid ladder, shares, coupled against bare-plate step", lambda bw: powder_track_bench()),
 }
 
 

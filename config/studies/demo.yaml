@@ -1,5 +1,5 @@
 # Default study of `make demo`: single tracks on a bare Ti-6Al-4V plate, laser power x energy distribution x
-# physics (conduction only / with melt-pool flow). Coarse (10 um cells) so the whole study finishes in a few
+# physics (conduction only / with melt-pool flow), and one track over a powder bed. Coarse (10 um cells) so the whole study finishes in a few
 # minutes on 2 cores; the flow cases take ~30-60 s each, the conduction cases seconds. The tracks are too short
 # for a steady pool and end at t_end still molten over most of their length: the tables say so (pool_steady,
 # steady, solidified_fraction); 300 us more of cooling solidified only a third of the 200 W track's window.
@@ -24,9 +24,22 @@ sweep:
   laser.power_W: [150, 200]
   laser.distribution: [gaussian, uniform]
   physics.flow: [false, true]
+# One powder case (paper §2.2-2.3): the 200 W Gaussian track with flow over the packed bed below (pack.nc),
+# on a melt grid of the bed's x-y extent. At 10 um cells a mean particle spans 3.6 cells: coarse, for the
+# demo only (paper_single_track.yaml runs 4 um). The particles rest (no fluid force on them yet); the lid
+# absorbs what the recoil throws up.
+extra_cases:
+  - physics.powder: true
+    physics.flow: true
+    flow.lid: absorbing
+    domain.size_um: [400, 200, 300]
+    domain.substrate_um: 100
+    domain.powder_layer_um: 100
+    scan.start_um: [60, 100]
+    scan.length_um: 280
 # The build's powder (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread
-# layer. Its material is the base's; its DEM box is its own. Not yet coupled to the melt cases above (that
-# is the powder-melting issue); shown as its own figures and table.
+# layer. Its material is the base's; its DEM box is its own (x and y those of the powder case above, the
+# substrate tops aligned by the melt stage).
 powder:
   domain: {size_um: [400, 200, 800], substrate_um: 80}
   pack: {layer_um: 100, seed: 1}

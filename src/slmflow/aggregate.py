@@ -10,16 +10,20 @@ import pandas as pd
 from .errors import InputError
 from .study import load_study
 
-MELT_POOL_COLUMNS = ["case", "power_W", "distribution", "flow", "width_um", "depth_um", "length_um",
+MELT_POOL_COLUMNS = ["case", "power_W", "distribution", "flow", "powder", "width_um", "depth_um", "length_um",
                      "width_depth_ratio", "pool_steady", "height_change_um", "ra_um", "ripple_spacing_um",
                      "ripple_amplitude_um", "peak_T_K", "energy_balance_error", "domain_bound", "wall_s", "cells", "steps"]
+#: Pores (every case) and the powder's particles (powder cases), metrics/powder.py.
+PORE_PARTICLE_COLUMNS = ["pore_count", "porosity", "largest_pore_um", "particles_in_grid", "particles_melted",
+                  "particles_partially_melted", "particles_sticking", "sticking_per_mm"]
 #: Per section (metrics.surface_sections), after the case's swept parameters.
 SURFACE_COLUMNS = ["track", "offset_um", "y_um", "evaluation_length_um", "solidified_fraction", "d_m_um", "ra_um",
                    "ripple_spacing_um", "ripple_amplitude_um", "continuity", "d_m_drift_um", "steady"]
 #: One row per case: the swept parameters, then these.
 SUMMARY_COLUMNS = ["regime", "speed_m_per_s", "width_um", "depth_um", "length_um", "width_depth_ratio", "pool_steady", "height_change_um",
                    "ra_um", "ripple_spacing_um", "ripple_amplitude_um", "continuity", "track_width_um",
-                   "step_height_um", "surface_steady", "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
+                   "step_height_um", "surface_steady", "pore_count", "porosity", "particles_melted", "particles_sticking",
+                   "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
 
 
 def read_metrics(f: Path) -> dict:
@@ -49,7 +53,7 @@ def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> 
             if col not in row:
                 row[col] = value
         for k in ("width_spread", "depth_spread", "length_spread", "width_drift", "depth_drift", "length_drift",
-                  "cell_um", "hatch_um", "tracks", "ejected_volume_um3", "vaporized_volume_um3"):
+                  "cell_um", "hatch_um", "tracks", "ejected_volume_um3", "vaporized_volume_um3", *PORE_PARTICLE_COLUMNS):
             row[k] = m.get(k)
         rows.append(row)
     df = pd.DataFrame(rows)

@@ -172,8 +172,9 @@ class SurfaceSettings(_Section):
     track_threshold_um: float = Field(5.0, gt=0, description="powder tracks: the track is present where its surface stands "
                                       "at least this far above the substrate top (continuity, width) [µm]")
     regime_layer_um: float | None = Field(None, gt=0, description="process regime: the layer a track must melt through "
-                                          "(lack of fusion below it) [µm]; null = domain.powder_layer_um, or 50 on a "
-                                          "bare plate (metrics/regime.py)")
+                                          "(lack of fusion below it), as a pool depth below the substrate top [µm]; null = 50 "
+                                          "on a bare plate, one cell with physics.powder (the pool melted through "
+                                          "the powder into the plate) (metrics/regime.py)")
     keyhole_depth_to_width: float = Field(0.5, gt=0, description="process regime: a pool deeper than this × its width "
                                           "is keyhole mode [-]")
     min_continuity: float = Field(0.9, gt=0, le=1, description="process regime: a powder track present over less than "

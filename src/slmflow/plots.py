@@ -6,6 +6,7 @@ per distribution at each section (Fig. 7). Every figure names its case's paramet
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 import matplotlib
 
@@ -31,12 +32,33 @@ def case_label(scene) -> str:
     """The parameters that make a case, for a figure's title: power, distribution, physics, cell size."""
     ph = scene.physics
     physics = "flow" + (" + recoil" if ph.recoil else "") if ph.flow else "conduction only"
+    if ph.powder:
+        physics = "powder bed, " + physics
     return (f"{scene.laser.power_W:g} W {scene.laser.distribution}, {physics}, Δx = {scene.domain.cell_um:g} µm, "
             f"{scene.laser.speed_m_per_s:g} m/s")
 
 
-def _flow_label(v) -> str:
-    return "with flow" if str(v).lower() == "true" else "conduction only"
+def _true(v) -> bool:
+    return str(v).lower() == "true"
+
+
+def _physics_groups(df: pd.DataFrame) -> tuple[list[str], Callable[[tuple], str]]:
+    """The columns a study figure draws one line per value of (distribution, and flow and powder where they
+    vary), and the legend label of a group's key. A table whose rows lack a powder value (bare-plate cases
+    beside a powder case) counts them as bare plate."""
+    if "powder" in df:
+        df["powder"] = df["powder"].fillna(False).map(_true)
+    groups = ["distribution"] + [c for c in ("flow", "powder") if c in df and df[c].nunique() > 1]
+
+    def label(key: tuple) -> str:
+        parts = dict(zip(groups, key))
+        out = [str(parts["distribution"])]
+        if "flow" in parts:
+            out.append("with flow" if _true(parts["flow"]) else "conduction only")
+        if "powder" in parts:
+            out.append("powder bed" if _true(parts["powder"]) else "bare plate")
+        return ", ".join(out)
+    return groups, label
 
 
 def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
@@ -97,11 +119,10 @@ def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
     """Width, depth and length against power, one line per distribution (and flow setting)."""
     df = _read_table(table_csv, STUDY_PLOT_COLUMNS, "melt-pool", "slmflow table")
     fig, axs = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
-    groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
+    groups, label_of = _physics_groups(df)
     for key, g in df.groupby(groups):
         g = g.sort_values("power_W")
-        key = key if isinstance(key, tuple) else (key,)
-        label = key[0] + (f", {_flow_label(key[1])}" if len(key) > 1 else "")
+        label = label_of(key if isinstance(key, tuple) else (key,))
         for ax, col in zip(axs, ("width_um", "depth_um", "length_um")):
             ax.plot(g["power_W"], g[col], "o-", label=label)
     for ax, col in zip(axs, ("width [µm]", "depth [µm]", "length [µm]")):
@@ -156,12 +177,11 @@ def surface_vs_power(surface_csv: str | Path, out: str | Path) -> None:
     df = df[df["track"] == 0]
     offsets = sorted(df["offset_um"].unique())
     fig, axs = plt.subplots(2, len(offsets), figsize=(3.6 * len(offsets) + 1, 5.5), squeeze=False, constrained_layout=True)
-    groups = ["distribution"] + (["flow"] if "flow" in df and df["flow"].nunique() > 1 else [])
+    groups, label_of = _physics_groups(df)
     for c, off in enumerate(offsets):
         sub = df[df["offset_um"] == off]
         for key, g in sub.groupby(groups):
-            key = key if isinstance(key, tuple) else (key,)
-            label = key[0] + (f", {_flow_label(key[1])}" if len(key) > 1 else "")
+            label = label_of(key if isinstance(key, tuple) else (key,))
             g = g.sort_values("power_W")
             axs[0, c].plot(g["power_W"], g["d_m_um"], "o-", label=label)
             axs[1, c].plot(g["power_W"], g["ra_um"], "o-", label=label)

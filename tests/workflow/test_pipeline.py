@@ -22,13 +22,14 @@ def test_dry_run_of_every_shipped_study(tmp_path):
     studies = sorted((ROOT / "config" / "studies").glob("*.yaml"))
     assert len(studies) >= 5
     for study in studies:
-        r = snakemake("-n", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
+        r = snakemake("-n", "-p", "--cores", "1", "--directory", tmp_path, "--configfile", ROOT / "config" / "config.yaml",
                       "--config", f"study={study}")
         assert r.returncode == 0, study.name + ": " + r.stderr + r.stdout
         assert "melt" in r.stdout
         if study.stem == "demo":   # the demo's powder section adds pack → layer01, their figures and the table
             for rule in ("pack", "layer", "bed_figure", "powder_table"):
                 assert f"rule {rule}:" in r.stdout or f"\n{rule} " in r.stdout, rule
+            assert "--powder results/demo/powder/pack.nc" in r.stdout, "the powder case melts the packed bed"
 
 
 def test_bad_study_stops_the_pipeline_with_one_line(tmp_path):

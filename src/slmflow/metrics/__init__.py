@@ -91,7 +91,7 @@ def melt_metrics(ds: xr.Dataset, field: tuple[np.ndarray, np.ndarray] | None = N
     out["tracks"] = scene.scan.tracks
     out["speed_m_per_s"] = scene.laser.speed_m_per_s
     st = scene.surface
-    layer = st.regime_layer_um or (scene.domain.powder_layer_um or regime.REFERENCE_LAYER_UM)
+    layer = st.regime_layer_um or (scene.domain.cell_um if scene.physics.powder else regime.REFERENCE_LAYER_UM)
     out["regime"] = regime.classify(out["depth_um"], out["width_um"], out["continuity"], layer,
                                     st.keyhole_depth_to_width, st.min_continuity, out["domain_bound"])
     Tl = float(ds.attrs["liquidus_K"])

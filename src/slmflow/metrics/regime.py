@@ -1,7 +1,8 @@
 """The process regime of a track, by stated criteria (a process map's colour), applied in this order:
 
-1. ``lack_of_fusion``: the pool's depth is below the layer it must melt through (surface.regime_layer_um;
-   by default the scene's powder layer, or REFERENCE_LAYER_UM on a bare plate): the track does not bond;
+1. ``lack_of_fusion``: the pool's depth (below the substrate top) is below the layer it must melt through
+   (surface.regime_layer_um; by default REFERENCE_LAYER_UM on a bare plate, and one cell on a powder bed,
+   where the pool has melted through the powder when it reaches into the substrate): the track does not bond;
 2. ``balling``: a powder track present over less than surface.min_continuity of its section (balling or a
    broken track); not defined on a bare plate, where no track stands above the plate;
 3. ``keyhole``: depth / width above surface.keyhole_depth_to_width (0.5 by default: the pool deeper than
