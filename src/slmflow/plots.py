@@ -63,34 +63,48 @@ def _physics_groups(df: pd.DataFrame) -> tuple[list[str], Callable[[tuple], str]
 
 def melt_sections(melt_nc: str | Path, out: str | Path) -> None:
     """Top view, A–A (x–z through the beam's y) and B–B (y–z through the pool's widest x) of the snapshot
-    with the largest pool, with the liquidus contour in white."""
+    with the largest pool, with the liquidus contour in white; the metal as it was at that snapshot (the
+    α1 snapshots where the metal moved) and powder particles that are still powder in grey."""
     ds = read_checkpoint(melt_nc, "melt")
     Tl = float(ds.attrs["liquidus_K"])
     top = float(ds.attrs["bed_top_m"])
     snaps = ds["T"].values
-    alpha = ds["alpha1"].values
-    molten = [((s >= Tl) & (alpha >= 0.5)).sum() for s in snaps]
+    n = snaps.shape[0]
+    alphas = ds["alpha1_snap"].values if "alpha1_snap" in ds else np.broadcast_to(ds["alpha1"].values, snaps.shape)
+    phis = ds["particle_fraction_snap"].values if "particle_fraction_snap" in ds else np.zeros((n, 1, 1, 1))
+    molten = [((snaps[i] >= Tl) & (alphas[i] >= 0.5)).sum() for i in range(n)]
     it = int(np.argmax(molten))
+    alpha, phi = alphas[it], np.broadcast_to(phis[it], alphas[it].shape)
     T = np.where(alpha >= 0.5, snaps[it], np.nan)
+    powder = np.where((phi >= 0.5) & (alpha < 0.5), 1.0, np.nan)
     x, y, z = (ds[a].values * 1e6 for a in "xyz")
     kz = int(np.searchsorted(ds["z"].values, top)) - 1
     melt = (snaps[it] >= Tl) & (alpha >= 0.5)
-    jy = int(np.argmax(melt.sum(axis=(0, 2)))) if melt.any() else len(y) // 2
+    t_snap = float(ds["time"].values[it])
+    beam_y = float(ds["beam_y"].values[int(np.argmin(np.abs(ds["diag_time"].values - t_snap)))])
+    if np.isfinite(beam_y):                # A–A through the beam, else through the most melt
+        jy = int(np.clip(np.searchsorted(ds["y"].values, beam_y), 0, len(y) - 1))
+    else:
+        jy = int(np.argmax(melt.sum(axis=(0, 2)))) if melt.any() else len(y) // 2
     ix = int(np.argmax(melt.sum(axis=(0, 1)))) if melt.any() else len(x) // 2
     vmax = np.nanmax(T)
     fig, axs = plt.subplots(3, 1, figsize=(7, 9), constrained_layout=True)
-    panels = [(x, y, T[kz], "x [µm]", "y [µm]", f"top view (z = {z[kz]:.0f} µm)"),
-              (x, z, T[:, jy, :], "x [µm]", "z [µm]", f"A–A, y = {y[jy]:.0f} µm"),
-              (y, z, T[:, :, ix], "y [µm]", "z [µm]", f"B–B, x = {x[ix]:.0f} µm")]
-    for ax, (h, v, F, xl, yl, title) in zip(axs, panels):
+    panels = [(x, y, (kz, slice(None), slice(None)), "x [µm]", "y [µm]", f"top view (z = {z[kz]:.0f} µm)"),
+              (x, z, (slice(None), jy, slice(None)), "x [µm]", "z [µm]", f"A–A, y = {y[jy]:.0f} µm"),
+              (y, z, (slice(None), slice(None), ix), "y [µm]", "z [µm]", f"B–B, x = {x[ix]:.0f} µm")]
+    for ax, (h, v, cut, xl, yl, title) in zip(axs, panels):
+        F = T[cut]
         im = ax.pcolormesh(h, v, F, shading="nearest", cmap="inferno", vmin=float(np.nanmin(T)), vmax=vmax)
+        if np.isfinite(powder[cut]).any():
+            ax.pcolormesh(h, v, powder[cut], shading="nearest", cmap="Greys", vmin=0.0, vmax=2.0)
         if np.nanmax(F) >= Tl:
             ax.contour(h, v, np.nan_to_num(F, nan=0.0), levels=[Tl], colors="w", linewidths=1.2)
         ax.set_aspect("equal")
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
         ax.set_title(f"{title}, t = {ds['time'].values[it] * 1e6:.0f} µs")
-    fig.colorbar(im, ax=axs, label="T [K] (liquidus contour white)", shrink=0.6)
+    label = "T [K] (liquidus contour white" + ("; powder grey)" if np.isfinite(powder).any() else ")")
+    fig.colorbar(im, ax=axs, label=label, shrink=0.6)
     from .metrics import scene_of
     fig.suptitle(case_label(scene_of(ds)), fontsize=9)
     _save(fig, out)
