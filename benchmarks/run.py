@@ -877,7 +877,7 @@ def _powder_track_run(dx: float, powder: bool) -> dict:
         d["domain"]["powder_layer_um"] = 0
     sc = validate_scene(d)
     t0 = time.perf_counter()
-    m = MeltModel(sc, particles=lattice_bed((160, 160), 40, 30) if powder else None)
+    m = MeltModel(sc, particles=lattice_bed((160, 160), 80, 30) if powder else None)
     setup = time.perf_counter() - t0
     spent = {op.name: 0.0 for op in m.operators}
     for op in m.operators:

@@ -23,7 +23,7 @@ def test_track_over_a_touching_bed_stays_bounded_and_closed():
     1e-11), particles melted; while the melt flows, faces inside the particles that are still powder stay
     still (≤ 1e-3 of the largest speed)."""
     sc = validate_scene(powder_track_scene(t_end_us=40.0))
-    m = MeltModel(sc, particles=lattice_bed((160, 160), 40, 30))
+    m = MeltModel(sc, particles=lattice_bed((160, 160), 80, 30))
     V0, E0 = m.metal_volume(), m.stored_energy()
     lo, hi, worst = 0.0, 1.0, 0.0
     while m.time < sc.t_end_s * (1 - 1e-12):

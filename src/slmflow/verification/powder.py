@@ -33,7 +33,7 @@ def powder_track_scene(power_W: float = 300.0, cell_um: float = 5.0, t_end_us: f
     The outer rows of the bed lie beyond the beam and stay powder."""
     return {
         "material": "Ti6Al4V",
-        "domain": {"size_um": [160, 160, 120], "cell_um": cell_um, "substrate_um": 40, "powder_layer_um": 30},
+        "domain": {"size_um": [160, 160, 160], "cell_um": cell_um, "substrate_um": 80, "powder_layer_um": 30},
         "laser": {"power_W": power_W, "radius_um": 40, "distribution": "gaussian", "speed_m_per_s": 1.5,
                   "absorptivity": 0.4},
         "scan": {"start_um": [30, 75], "length_um": 90},
