@@ -35,7 +35,7 @@
     recoil-at-boiling study's 300 W uniform case, 10 µm; ~60 s), iterations per solve (mean, median, 99th
     percentile, largest) and the cost of a solve (build + solve) in plain-stencil sweeps of its own box,
     beside the calm box of (h) → benchmarks/out/pressure_keyhole.csv.
-(o) Powder in the melt (verification/powder.py: a 300 W track over a touching 30 µm lattice bed, 60 µs) at
+(o) Powder in the melt (verification/powder.py: the hard case's track at 150 W over a touching 30 µm lattice bed, 60 µs) at
     8, 5 and 4 µm: pool width and depth and particles melted against 4 µm, wall time; the operators' and the
     penalization's shares of a step; the coupled step against the bare-plate flow step on the same 5 µm
     grid → benchmarks/out/powder_track.csv (~6 min).
@@ -860,6 +860,8 @@ def keyhole_pressure() -> None:
 #: The parts of `make bench`, in the order a full run takes them: letter → (title, function of the triad
 #: bandwidth measured at the start, or of nothing).
 POWDER_LADDER_CELLS_UM = (8.0, 5.0, 4.0)
+#: (o) runs the hard case's track at this power: at 300 W its keyhole reaches the 80 µm plate's bottom.
+POWDER_BENCH_POWER_W = 150.0
 #: Diagnostics sample interval of (o) [s]: the pool reported is the largest over the samples.
 POWDER_SAMPLE_S = 5e-6
 
@@ -871,7 +873,7 @@ def _powder_track_run(dx: float, powder: bool) -> dict:
     from slmflow.diagnostics import melt_pool_size
     from slmflow.melt_model import MeltModel
     from slmflow.verification.powder import lattice_bed, powder_track_scene
-    d = powder_track_scene(cell_um=dx)
+    d = powder_track_scene(power_W=POWDER_BENCH_POWER_W, cell_um=dx)
     d["physics"]["powder"] = powder
     if not powder:
         d["domain"]["powder_layer_um"] = 0

@@ -146,6 +146,8 @@ def test_stage_records_particles_and_carries_the_outside_ones(bed, tmp_path):
         assert list(st) == [MELTED, OUTSIDE, POWDER]
         assert ds["px"].values[1] == pytest.approx(110 * UM) and ds.attrs["particles_melted"] == 1
         assert "particle_fraction_snap" in ds and ds.sizes["time"] == 4
+        snap = ds["particle_state_snap"].values
+        assert snap.shape == (4, 3) and list(snap[0]) == [POWDER, OUTSIDE, POWDER] and list(snap[-1]) == list(st)
         assert abs(ds["balance_error"].values[-1]) < 1e-12
 
 

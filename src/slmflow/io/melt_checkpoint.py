@@ -159,6 +159,8 @@ SNAPSHOT_FIELDS: tuple[StateField, ...] = (
     _field("alpha1_snap", CELLS, "1", "metal volume fraction α1 (snapshot)", lambda m: m.alpha, moves_metal),
     _field("particle_fraction_snap", CELLS, "1", "volume fraction inside powder particles φ_p (snapshot)",
            lambda m: m.particle_fraction, has_powder),
+    _field("particle_state_snap", PARTICLE, "1", "particle state (snapshot): 0 = powder, 1 = melted, 2 = outside the "
+           "melt grid", lambda m: m.powder.state, has_powder),
 )
 
 
@@ -363,13 +365,15 @@ class MeltRecord:
                 for name, c in self._coords().items():
                     nc.createDimension(name, c.size)
                     _put(nc, name, c.dims, c.values, c.attrs)
+                if has_powder(m):
+                    nc.createDimension("particle", m.powder.p.n)
                 nc.createDimension("time", None)
                 v = nc.createVariable("time", "f8", ("time",), fill_value=False)
                 v.setncatts({"units": "s", "standard_name": "time", "long_name": "simulated time", "axis": "T"})
                 for f in SNAPSHOT_FIELDS:
                     if f.when(m):
                         v = nc.createVariable(f.name, SNAPSHOT_DTYPE, ("time", *f.dims), fill_value=False,
-                                              chunksizes=(1, *m.grid.shape))
+                                              chunksizes=(1, *np.shape(f.get(m))))
                         v.setncatts({"units": f.units, "long_name": f.long_name})
                 nc.setncatts({"config_hash": m.scene.config_hash(), "start_file": self.start_label})
             _fsync(Path(tmp))

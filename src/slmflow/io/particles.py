@@ -95,6 +95,8 @@ def bed_in_grid(path: str | Path, substrate_top_m: float) -> tuple[Particles, fl
     x and y share the origin (the boxes' corner), z is shifted so that the bed's substrate top meets the
     grid's (`substrate_top_m`)."""
     p, ds = read_particles(path)
+    if p.n == 0:
+        raise InputError(f"{path}: the bed holds no particles")
     shift = substrate_top_m - float(ds.attrs["substrate_top_m"])
     pos = p.pos.copy()
     pos[:, 2] += shift
