@@ -500,7 +500,7 @@ def thermal_step_speed() -> None:
     for _ in range(300):  # heat up: a melt pool under the beam, so the table walks are realistic
         m.step(m.stable_dt())
     reps, rounds = 5, 4
-    c, tb = m.conduction, m.tables
+    c = m.conduction
     dt = m.stable_dt()
 
     def kernel_step():  # one genuine conduction step (no laser, no losses): the state moves on as in a run
@@ -643,7 +643,7 @@ run 3000
         if r.returncode != 0 or len(loop) < 2:
             return f"failed: {(r.stdout + r.stderr)[-400:]}"
         words = loop[-1].split()
-        t_loop, n = float(words[3]), int(words[-6]) if words[-6].isdigit() else ours["particles"]
+        t_loop = float(words[3])
     ps = ours["particles"] * 3000 / t_loop
     return (f"{ps:.3e} particle-steps/s on 1 core; slmflow / LIGGGHTS = {ours['particle_steps_per_s'] / ps:.2f} "
             f"(slmflow's contact loop is serial too, so this is per core)")

@@ -301,7 +301,7 @@ def test_viscous_solve_reaches_the_velocity_on_a_stiff_system_with_wisps():
     returns the velocity to within 1e-8 of its scale where μ spans 10^-5 … 10^7.5 Pa s and the gas holds wisps of
     solid-like metal (α1 = 1e-4: μ ≈ 3·10³ Pa s with the gas's mass), the system on which the plain 2-norm of
     the residual sits in the stiff rows: a manufactured velocity, Δt = 1e-7 s, started from rest."""
-    from slmflow.flow.projection import face_mean, zero_walls
+    from slmflow.flow.projection import zero_walls
     f, T, h, mu_s = _pool_box()
     rng = np.random.default_rng(5)
     wisps = (f == 0) & (rng.random(f.shape) < 0.05)
