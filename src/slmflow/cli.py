@@ -42,6 +42,11 @@ def _cmd_melt(a):
     run_melt(scene, a.out, a.start, powder=a.powder, progress=None if not a.no_progress else False)
 
 
+def _cmd_cleanup(a):
+    from .stages.cleanup import run_cleanup
+    run_cleanup(a.melt, a.out)
+
+
 def _cmd_metrics(a):
     from .metrics import write_metrics
     m = write_metrics(a.melt, a.out, a.surface)
@@ -173,6 +178,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--in", dest="input", required=True, help="checkpoint of the layer below (pack, layer or replace stage)")
     _output_args(s)
     s.set_defaults(func=_cmd_layer)
+
+    s = sub.add_parser("cleanup", help="stage cleanup: remove suspended melt (spatter) not attached to the part",
+                       description="Read the final state of a melt checkpoint, remove the metal not connected to the "
+                       "substrate (6-connected components of alpha1 > 0: spatter, droplets, balls on nothing) at its own "
+                       "temperature, and write the cleaned state with the removed count, volume, mass and enthalpy and "
+                       "the run's metal budget (substrate + powder = part + powder left + removed + left the melt).")
+    s.add_argument("melt", help="melt-stage netCDF checkpoint (complete)")
+    s.add_argument("--out", required=True, help="cleanup checkpoint to write (netCDF)")
+    s.set_defaults(func=_cmd_cleanup)
 
     s = sub.add_parser("metrics", help="quasi-steady melt-pool size, energy balance and the solidified surface's "
                        "measures (d_m, Ra, ripples) of a melt checkpoint")

@@ -1,4 +1,4 @@
-# Per case: the scene file, the melt stage, its metrics and figures.
+# Per case: the scene file, the melt stage, the cleanup of its suspended melt, its metrics and figures.
 
 
 rule scene:
@@ -38,6 +38,21 @@ rule melt:
         # gets the threads Snakemake grants the job (by default it takes every core, and --cores 2 then ran
         # two jobs of two spinning OpenMP threads each on two cores)
         "NUMBA_NUM_THREADS={threads} slmflow melt {input.scene} {params.powder} --out {output} --no-progress > {log} 2>&1"
+
+
+rule cleanup:
+    input:
+        f"{RESULTS}/{{case}}/{{layer}}/melt.nc",
+    output:
+        f"{RESULTS}/{{case}}/{{layer}}/cleanup.nc",
+    log:
+        f"{RESULTS}/logs/{{case}}/{{layer}}/cleanup.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/{{layer}}/cleanup.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow cleanup {input} --out {output} > {log} 2>&1"
 
 
 rule metrics:

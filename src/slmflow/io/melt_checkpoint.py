@@ -223,6 +223,7 @@ class MeltRecord:
         self.diag: dict[str, list[float]] = {k: [] for k in ["time", *MELT_DIAGNOSTICS]}
         self.T_peak: np.ndarray | None = None
         self.E0 = 0.0
+        self.V0 = 0.0
         self.wall_before = 0.0
         self.n_snapshots = 0
 
@@ -259,6 +260,7 @@ class MeltRecord:
         m.state.last_power = self.diag["absorbed_power"][-1]
         self.T_peak = ds["T_peak"].values.astype(np.float64)
         self.E0 = float(ds.attrs["initial_energy_J"])
+        self.V0 = float(ds.attrs.get("initial_metal_volume_m3", np.nan))   # absent in restarts of before it was kept
         self.wall_before = float(ds.attrs["wall_time_s"])
         self.n_snapshots = n
         return True
@@ -267,6 +269,7 @@ class MeltRecord:
         """A fresh run: the first diagnostics sample and snapshot, in a new snapshot file."""
         m = self.model
         self.E0 = m.stored_energy()
+        self.V0 = m.metal_volume()
         self.T_peak = m.T.copy()
         self._create_snapshot_file()
         self.sample()
@@ -326,6 +329,7 @@ class MeltRecord:
         return global_attrs(STAGE, sc.config_json(), m.time, m.steps, wall, config_hash=sc.config_hash(),
                             complete=int(complete), start_file=self.start_label,
                             active_terms=" ".join(m.active_terms), initial_energy_J=self.E0,
+                            initial_metal_volume_m3=self.V0, final_metal_volume_m3=m.metal_volume(),
                             bed_top_m=m.bed_top, liquidus_K=m.material.spec.liquidus_K, cells=m.grid.ncells,
                             t_end_s=sc.t_end_s, snapshots=self.n_snapshots, **self.extra_attrs, **self._powder_attrs(),
                             **state_attrs(m))
