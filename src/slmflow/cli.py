@@ -47,6 +47,11 @@ def _cmd_cleanup(a):
     run_cleanup(a.melt, a.out)
 
 
+def _cmd_replace(a):
+    from .stages.replace import run_replace
+    run_replace(a.cleanup, a.out)
+
+
 def _cmd_metrics(a):
     from .metrics import write_metrics
     m = write_metrics(a.melt, a.out, a.surface)
@@ -187,6 +192,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("melt", help="melt-stage netCDF checkpoint (complete)")
     s.add_argument("--out", required=True, help="cleanup checkpoint to write (netCDF)")
     s.set_defaults(func=_cmd_cleanup)
+
+    s = sub.add_parser("replace", help="stage replace: the solidified part's exposed surface as fixed grid-size particles",
+                       description="Read a cleanup checkpoint and write a particle checkpoint for the next layer stage: a "
+                       "fixed sphere of diameter cell_um at every part cell above the plate with an open-gas face "
+                       "neighbour (the surface powder can touch), and the powder that did not melt, in the bed's frame.")
+    s.add_argument("cleanup", help="cleanup-stage netCDF checkpoint")
+    s.add_argument("--out", required=True, help="particle checkpoint to write (netCDF, stage replace)")
+    s.set_defaults(func=_cmd_replace)
 
     s = sub.add_parser("metrics", help="quasi-steady melt-pool size, energy balance and the solidified surface's "
                        "measures (d_m, Ra, ripples) of a melt checkpoint")

@@ -282,10 +282,16 @@ def powder_bed(bed_nc: str | Path, out: str | Path) -> None:
     for ax in axes[:2]:
         ax.set_aspect("equal")
         ax.autoscale_view()
-    axes[2].plot(ds["packing_fraction"].values, ds["z_bin"].values * um, "o-", ms=3)
-    axes[2].axhline(top, color="tab:red", lw=0.8, ls="--")
-    axes[2].set(title="packing fraction", xlabel="solid fraction [-]", ylabel="z [µm]", xlim=(0, 0.75))
+    if "packing_fraction" in ds:          # a DEM run's bed (a replace checkpoint has none)
+        axes[2].plot(ds["packing_fraction"].values, ds["z_bin"].values * um, "o-", ms=3)
+        axes[2].axhline(top, color="tab:red", lw=0.8, ls="--")
+        axes[2].set(title="packing fraction", xlabel="solid fraction [-]", ylabel="z [µm]", xlim=(0, 0.75))
+    else:
+        axes[2].axis("off")
     fig.colorbar(coll, ax=axes[:2], label="diameter [µm]", shrink=0.8)
-    fig.suptitle(f"{ds.attrs['stage']}: {p.n} particles, layer packing {float(ds.attrs['layer_packing_fraction']):.3f}, "
-                 f"gas {ds.attrs['gas_model']}", fontsize=9)
+    if "layer_packing_fraction" in ds.attrs:
+        what = f"layer packing {float(ds.attrs['layer_packing_fraction']):.3f}, gas {ds.attrs['gas_model']}"
+    else:
+        what = f"{int(p.fixed.sum())} fixed (the part), {int((~p.fixed).sum())} powder"
+    fig.suptitle(f"{ds.attrs['stage']}: {p.n} particles, {what}", fontsize=9)
     _save(fig, out)

@@ -23,7 +23,7 @@ STUDY_OUTPUTS = (
     ]
     + expand(f"{RESULTS}/{{case}}/figures/sections.png", case=CASES)
     + expand(f"{RESULTS}/{{case}}/figures/surface.png", case=CASES)
-    + expand(f"{RESULTS}/{{case}}/layer00/cleanup.nc", case=CASES)
+    + expand(f"{RESULTS}/{{case}}/layer00/replace.nc", case=CASES)
 )
 
 # a process map, when the study sweeps power and speed

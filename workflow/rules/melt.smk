@@ -1,4 +1,5 @@
-# Per case: the scene file, the melt stage, the cleanup of its suspended melt, its metrics and figures.
+# Per case: the scene file, the melt stage, the cleanup of its suspended melt, the part replaced by fixed
+# particles for a next layer, its metrics and figures.
 
 
 rule scene:
@@ -53,6 +54,21 @@ rule cleanup:
         "../envs/slmflow.yaml"
     shell:
         "slmflow cleanup {input} --out {output} > {log} 2>&1"
+
+
+rule replace:
+    input:
+        f"{RESULTS}/{{case}}/{{layer}}/cleanup.nc",
+    output:
+        f"{RESULTS}/{{case}}/{{layer}}/replace.nc",
+    log:
+        f"{RESULTS}/logs/{{case}}/{{layer}}/replace.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/{{layer}}/replace.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow replace {input} --out {output} > {log} 2>&1"
 
 
 rule metrics:

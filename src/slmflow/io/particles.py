@@ -39,12 +39,15 @@ def particle_vars(p: Particles) -> dict[str, xr.DataArray]:
     }
 
 
-def write_particles(p: Particles, out: str | Path, stage: str, config_json: str, substrate_top_m: float) -> None:
-    """A bare particle checkpoint (no packing profile, no DEM statistics): a bed made by hand, for
-    verification cases and tests."""
+def write_particles(p: Particles, out: str | Path, stage: str, config_json: str, substrate_top_m: float,
+                    layer_top_m: float | None = None, **attrs) -> None:
+    """A particle checkpoint without the packing profile and the DEM's statistics: a bed made by hand (for
+    verification cases and tests) or the replace stage's part and powder. layer_top_m: the bed's layer top
+    (default: the substrate top)."""
     ds = xr.Dataset(particle_vars(p))
     ds.attrs.update(global_attrs(stage, config_json, 0.0, 0, 0.0, density_kg_per_m3=p.density,
-                                 substrate_top_m=substrate_top_m))
+                                 substrate_top_m=substrate_top_m,
+                                 layer_top_m=substrate_top_m if layer_top_m is None else layer_top_m, **attrs))
     write_checkpoint(ds, out)
 
 
@@ -90,14 +93,15 @@ def read_particles(path: str | Path) -> tuple[Particles, xr.Dataset]:
     return p, ds
 
 
-def bed_in_grid(path: str | Path, substrate_top_m: float) -> tuple[Particles, float]:
-    """The particles of a pack/layer checkpoint in a melt grid's coordinates, and the z shift [m] applied:
-    x and y share the origin (the boxes' corner), z is shifted so that the bed's substrate top meets the
-    grid's (`substrate_top_m`)."""
+def bed_in_grid(path: str | Path, substrate_top_m: float) -> tuple[Particles, float, float]:
+    """The particles of a pack/layer checkpoint in a melt grid's coordinates, the z shift [m] applied, and the
+    bed's layer top in its own frame [m]: x and y share the origin (the boxes' corner), z is shifted so that
+    the bed's substrate top meets the grid's (`substrate_top_m`)."""
     p, ds = read_particles(path)
     if p.n == 0:
         raise InputError(f"{path}: the bed holds no particles")
     shift = substrate_top_m - float(ds.attrs["substrate_top_m"])
     pos = p.pos.copy()
     pos[:, 2] += shift
-    return Particles(pos, p.vel, p.omg, p.rad, p.pid, p.fixed, p.density), shift
+    layer_top = float(ds.attrs.get("layer_top_m", ds.attrs["substrate_top_m"]))
+    return Particles(pos, p.vel, p.omg, p.rad, p.pid, p.fixed, p.density), shift, layer_top

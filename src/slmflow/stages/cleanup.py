@@ -64,7 +64,8 @@ def run_cleanup(melt_nc: str | Path, out: str | Path) -> xr.Dataset:
         melt_file=str(melt_nc), removed_pieces=rem.count, removed_volume_m3=rem.volume, removed_mass_kg=rem.mass,
         removed_enthalpy_J=rem.enthalpy, removed_peak_T_K=rem.peak_T, part_volume_m3=part, powder_volume_m3=powder,
         melt_left_volume_m3=left_in_melt, initial_metal_volume_m3=V0, metal_budget_error=budget,
-        bed_top_m=float(a["bed_top_m"]), liquidus_K=float(a["liquidus_K"]), solidus_K=solidus))
+        bed_top_m=float(a["bed_top_m"]), liquidus_K=float(a["liquidus_K"]), solidus_K=solidus,
+        **{k: v for k, v in a.items() if k.startswith("powder_")}))     # the bed's frame, for the replace stage
     write_checkpoint(out_ds, out)
     log.info("removed %d suspended pieces, %.3g µm³ (%.3g µg); metal budget closes to %.1e → %s",
              rem.count, rem.volume * 1e18, rem.mass * 1e9, budget, out)

@@ -51,8 +51,9 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
         raise InputError("physics.powder = true needs the powder bed (slmflow melt SCENE --powder pack.nc)"
                          if powder is None else f"--powder {powder}: the scene has physics.powder = false; set it true")
     if powder is not None:
-        particles, shift = bed_in_grid(powder, scene.domain.substrate_um * UM)
-        extra = {"powder_file": str(powder), "powder_z_shift_m": shift}
+        particles, shift, layer_top = bed_in_grid(powder, scene.domain.substrate_um * UM)
+        extra = {"powder_file": str(powder), "powder_z_shift_m": shift, "powder_layer_top_m": layer_top,
+                 "powder_density_kg_per_m3": particles.density}
     model = MeltModel(scene, particles=particles)
     start_label = ""
     if start is not None:

@@ -1,0 +1,41 @@
+"""Replacing the solidified track by fixed particles of grid size (paper §2.3, the build cycle), so that the
+next layer's powder lands on the real track.
+
+Only where powder can touch: a cell of the part (α1 ≥ ½ after the cleanup) becomes a fixed sphere of
+diameter Δx at its centre when it lies above the plate's top (the DEM's floor is the plate plane, so the
+part below it needs no particles) and has a face neighbour that is open gas (α1 + φ_p < ½): the exposed
+surface of the track, not its inside. Unmelted powder (partly melted particles stuck to the track among it)
+stays what it is and is carried over; melted particles are gone (they are in the part).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: A cell is metal of the part at α1 ≥ this, open gas at α1 + φ_p below it.
+SOLID_FRACTION = 0.5
+
+
+def exposed_part_cells(alpha: np.ndarray, phi: np.ndarray, k_floor: int) -> np.ndarray:
+    """Mask (z, y, x) of the part's cells at z index ≥ k_floor with an open-gas face neighbour (the domain's
+    sides and bottom are not open; its top is)."""
+    part = alpha >= SOLID_FRACTION
+    gas = (alpha + phi) < SOLID_FRACTION
+    open_nb = np.zeros_like(part)
+    open_nb[:-1] |= gas[1:]
+    open_nb[-1] = True                     # above the top layer: the gas beyond the lid
+    open_nb[1:] |= gas[:-1]
+    open_nb[:, :-1] |= gas[:, 1:]
+    open_nb[:, 1:] |= gas[:, :-1]
+    open_nb[:, :, :-1] |= gas[:, :, 1:]
+    open_nb[:, :, 1:] |= gas[:, :, :-1]
+    mask = part & open_nb
+    mask[:k_floor] = False
+    return mask
+
+
+def grid_particles(mask: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """(positions (n, 3) [m], radii (n,)) of one sphere of diameter dx at the centre of every cell in mask."""
+    k, j, i = np.nonzero(mask)
+    pos = np.stack([(i + 0.5) * dx, (j + 0.5) * dx, (k + 0.5) * dx], axis=1)
+    return pos, np.full(k.size, 0.5 * dx)
