@@ -110,12 +110,32 @@ def test_schema_in_sync():
 
 def test_studies_expand_with_stable_ids():
     st = load_study(ROOT / "config" / "studies" / "demo.yaml")
-    assert len(st.cases) == 8      # power × distribution × physics.flow
+    assert len(st.cases) == 9      # power × distribution × physics.flow, and one extra case (the powder track)
     again = load_study(ROOT / "config" / "studies" / "demo.yaml")
     assert [c.id for c in st.cases] == [c.id for c in again.cases]
-    assert len({c.id for c in st.cases}) == 8
+    assert len({c.id for c in st.cases}) == 9
+    extra = st.cases[-1].scene
+    assert extra.physics.powder and extra.laser.power_W == 200 and extra.laser.distribution == "gaussian"
     paper = load_study(ROOT / "config" / "studies" / "paper_single_track.yaml")
     assert {c.scene.domain.cell_um for c in paper.cases} == {4.0}
+
+
+def test_extra_cases_refused_when_repeated_or_without_a_bed(tmp_path):
+    """An extra case equal to a sweep case is a duplicate; a powder case needs the study's powder: section.
+    Both: one line."""
+    import yaml
+    base = {"material": "Ti6Al4V", "domain": {"size_um": [300, 160, 120], "cell_um": 10, "substrate_um": 80},
+            "laser": {"power_W": 100, "radius_um": 40, "speed_m_per_s": 1.0}, "scan": {"start_um": [60, 80], "length_um": 180},
+            "numerics": {"t_end_us": 100, "checkpoint_every_us": 50}}
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump({"name": "x", "base": base, "sweep": {"laser.power_W": [100, 150]},
+                                 "extra_cases": [{"laser.power_W": 150}]}))
+    with pytest.raises(InputError, match="duplicate cases"):
+        load_study(f)
+    f.write_text(yaml.safe_dump({"name": "x", "base": base, "extra_cases": [{"physics.powder": True}]}))
+    with pytest.raises(InputError, match="needs the study's powder: section") as e:
+        load_study(f)
+    assert "\n" not in str(e.value)
 
 
 def test_case_id_ignores_float_formatting():
