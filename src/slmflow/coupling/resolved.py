@@ -9,8 +9,8 @@ temperature — and the laser's Beer–Lambert sum runs down each column through
 
 Voxelisation. A cell wholly inside the sphere counts 1, one wholly outside 0; a cut cell counts the share
 of its VOXEL_SUBSAMPLES³ sub-cell centres inside the sphere (midpoint rule, converging as 1/n per cell and
-much faster for the sum: at D = 9Δx the volume is within 0.09 % of 4/3 πr³ for random centres, against the
-0.5 % asked; DESIGN.md names the exact sphere–cube intersection of Strobl et al. 2016 as the alternative).
+much faster for the sum: over random centres the volume is within 0.14 / 0.05 / 0.05 % of 4/3 πr³ at D = 6 /
+9 / 12 Δx, against the 0.5 % asked; DESIGN.md names the exact sphere–cube intersection of Strobl et al. 2016 as the alternative).
 The per-particle cell lists (CSR: offsets, flat cell indices, fractions) are kept, so a particle's cells are
 read without a search and a particle is removed by subtracting exactly what it added.
 Where particles overlap each other or the plate (DEM contacts), their fractions are trimmed so that
@@ -39,7 +39,7 @@ from numba import njit
 from ..dem.engine import Particles
 from ..grid import Grid
 
-#: Sub-cell samples per cell edge in a cell the sphere's surface cuts (max volume error 0.09 % at D = 9Δx).
+#: Sub-cell samples per cell edge in a cell the sphere's surface cuts (max volume error 0.05 % at D = 9Δx).
 VOXEL_SUBSAMPLES = 8
 
 #: Particle states (the ``particle_state`` variable of melt.nc).
@@ -227,10 +227,6 @@ class PowderInGrid:
         self._liquid = np.zeros(self.members.size, np.bool_)
 
     # --- what the particles hold -----------------------------------------------------------------
-    def voxel_volume(self, i: int) -> float:
-        """Voxelised volume [m³] of member i (its position in `members`)."""
-        return float(self.fracs[self.offsets[i]:self.offsets[i + 1]].sum()) * self.grid.cell_volume
-
     @property
     def live(self) -> np.ndarray:
         """Members still powder (bool per member)."""
