@@ -25,7 +25,7 @@ sweep:
   laser.distribution: [gaussian, uniform]
   physics.flow: [false, true]
 # One powder case (paper §2.2-2.3): the 200 W Gaussian track with flow over the packed bed below (pack.nc),
-# on a melt grid of the bed's x-y extent. At 10 um cells a mean particle spans 3.6 cells: coarse, for the
+# on a melt grid of the bed's x-y extent, shorter than the others (it is the demo's longest job). At 10 um cells a mean particle spans 3.6 cells: coarse, for the
 # demo only (paper_single_track.yaml runs 4 um). The particles rest (no fluid force on them yet); the lid
 # absorbs what the recoil throws up.
 extra_cases:
@@ -36,7 +36,8 @@ extra_cases:
     domain.substrate_um: 100
     domain.powder_layer_um: 100
     scan.start_um: [60, 100]
-    scan.length_um: 280
+    scan.length_um: 200
+    numerics.t_end_us: 400
 # The build's powder (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread
 # layer. Its material is the base's; its DEM box is its own (x and y those of the powder case above, the
 # substrate tops aligned by the melt stage).

@@ -106,3 +106,14 @@ def test_replace_carries_the_unmelted_powder_in_the_bed_frame(tmp_path):
     assert np.allclose(p.pos[powder], bed.pos[1:], atol=1e-12) and list(p.pid[powder]) == [1, 2]
     assert float(rds.attrs["substrate_top_m"]) == pytest.approx(140e-6)
     assert float(rds.attrs["layer_top_m"]) == pytest.approx(200e-6)
+
+
+def test_replace_of_a_bare_plate_track_is_an_empty_bed(melted, tmp_path):
+    """A conduction track leaves nothing above the plate: the replace checkpoint holds no particles and the
+    layer stage can still read it."""
+    from slmflow.io.particles import read_particles
+    from slmflow.stages.replace import run_replace
+    run_cleanup(melted, tmp_path / "cleanup.nc")
+    assert run_replace(tmp_path / "cleanup.nc", tmp_path / "replace.nc")["replaced_particles"] == 0
+    p, _ = read_particles(tmp_path / "replace.nc")
+    assert p.n == 0

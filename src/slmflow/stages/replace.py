@@ -19,7 +19,6 @@ from ..config import UM
 from ..coupling.resolved import MELTED
 from ..dem.bed import solid_density
 from ..dem.engine import Particles
-from ..errors import InputError
 from ..io.checkpoint import read_checkpoint
 from ..io.particles import write_particles
 from ..materials import load_material
@@ -56,8 +55,8 @@ def run_replace(cleanup_nc: str | Path, out: str | Path) -> dict:
     else:
         powder = Particles.create(np.zeros((0, 3)), np.zeros(0), density)
         layer_top = sub
-    if pos.shape[0] == 0 and powder.n == 0:
-        raise InputError(f"{cleanup_nc}: no part above the plate and no powder: nothing to replace")
+    if pos.shape[0] == 0 and powder.n == 0:      # a conduction track on a bare plate: the next layer lands on the plate
+        log.info("no part above the plate and no powder: the bed is empty")
     pos[:, 2] -= shift
     start = int(powder.pid.max()) + 1 if powder.n else 0
     track = Particles.create(pos, rad, powder.density, pid=start + np.arange(rad.size), fixed=np.ones(rad.size, bool))
