@@ -254,6 +254,9 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
                         format="%(asctime)s %(name)s: %(message)s", datefmt="%H:%M:%S")
     try:
+        out = getattr(args, "out", None)
+        if out is not None and Path(out).is_dir():      # before any work: a stage writes its file at the end
+            raise InputError(f"--out {out}: is a directory; give the file to write")
         args.func(args)
     except InputError as exc:
         print(f"slmflow: error: {exc}", file=sys.stderr)

@@ -27,7 +27,8 @@ MIN_CELLS_PER_RADIUS = 4
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # inf and NaN are refused at validation (a 1e308 W laser fails later as a numerical error otherwise)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class Domain(_Section):
@@ -266,16 +267,35 @@ def validate_scene(data: dict[str, Any], source: str = "config") -> Scene:
     return _validate(Scene, data, source, "domain, laser, scan")
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader that refuses a key given twice in one mapping (plain YAML keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: str | Path) -> Any:
+    """A YAML file's content; InputError with one line when it is missing, not UTF-8, not YAML, or gives a key
+    twice."""
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{p}: no such file")
     try:
-        return yaml.safe_load(p.read_text())
+        return yaml.load(p.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: not UTF-8 text (byte {exc.start})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark else ""
-        raise InputError(f"{p}: not valid YAML{where}") from None
+        problem = getattr(exc, "problem", None)
+        what = f": {problem}" if problem and "duplicate key" in problem else ""
+        raise InputError(f"{p}: not valid YAML{where}{what}") from None
 
 
 def load_scene(path: str | Path) -> Scene:

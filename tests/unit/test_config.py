@@ -182,3 +182,29 @@ def test_materials_are_package_data():
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["slmflow"]
     assert "data/materials/*.yaml" in data
     assert (ROOT / "config" / "materials").resolve() == MATERIALS_DIR.resolve()
+
+
+@pytest.mark.parametrize("text, needle", [
+    (b"name: a\nname: b\n", "duplicate key 'name'"),            # YAML keeps the last silently
+    (b"name: \xff\xfe\n", "not UTF-8 text"),
+])
+def test_unreadable_yaml_is_one_line(tmp_path, text, needle):
+    f = tmp_path / "s.yaml"
+    f.write_bytes(text)
+    r = run_cli("validate", f)
+    assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("value", [".inf", "-.inf", ".nan"])
+def test_non_finite_numbers_refused_at_validation(small_scene_dict, value):
+    d = yaml.safe_load(yaml.safe_dump(small_scene_dict).replace("power_W: 100", f"power_W: {value}"))
+    with pytest.raises(InputError, match="laser.power_W = .*finite number"):
+        validate_scene(d)
+
+
+def test_out_naming_a_directory_is_refused_before_any_work(tmp_path, small_scene_dict):
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump(small_scene_dict))
+    r = run_cli("melt", f, "--out", tmp_path)
+    assert r.returncode == 2 and "is a directory" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == [f]
