@@ -3,8 +3,8 @@ metal not connected to the substrate or the part — spatter in flight or landed
 thrown up by the recoil, balls on loose powder — is removed before the track is replaced by particles and
 the next layer is spread.
 
-Metal cells are those with α1 > METAL_MIN (any real metal; the round-off residue a moving interface leaves
-in the gas is below it); they are labelled in 6-connected components (scipy.ndimage.label), and a
+Metal cells are those with α1 > laser.METAL_MIN (any real metal; the round-off residue a moving interface
+leaves in the gas is below it, and the laser treats it as gas too); they are labelled in 6-connected components (scipy.ndimage.label), and a
 component is part of the build when it touches the domain's bottom layer (the substrate). The others become
 gas at their own temperature through the one conversion the lid and the vapour use
 (flow/metal_removal.metal_to_gas), so the volume and the enthalpy removed are booked the same way.
@@ -19,9 +19,7 @@ import numpy as np
 from scipy import ndimage
 
 from .flow.metal_removal import metal_to_gas
-
-#: A cell holds metal for the cleanup when α1 exceeds this (laser.METAL_MIN's round-off residue is gas).
-METAL_MIN = 1e-12
+from .laser import METAL_MIN
 
 
 @dataclass(frozen=True)

@@ -11,24 +11,18 @@ stays what it is and is carried over; melted particles are gone (they are in the
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
-#: A cell is metal of the part at α1 ≥ this, open gas at α1 + φ_p below it.
-SOLID_FRACTION = 0.5
+from .diagnostics import METAL_THRESHOLD as SOLID_FRACTION    # metal of the part at α1 ≥ ½, open gas at α1 + φ_p < ½
 
 
 def exposed_part_cells(alpha: np.ndarray, phi: np.ndarray, k_floor: int) -> np.ndarray:
     """Mask (z, y, x) of the part's cells at z index ≥ k_floor with an open-gas face neighbour (the domain's
     sides and bottom are not open; its top is)."""
     part = alpha >= SOLID_FRACTION
-    gas = (alpha + phi) < SOLID_FRACTION
-    open_nb = np.zeros_like(part)
-    open_nb[:-1] |= gas[1:]
-    open_nb[-1] = True                     # above the top layer: the gas beyond the lid
-    open_nb[1:] |= gas[:-1]
-    open_nb[:, :-1] |= gas[:, 1:]
-    open_nb[:, 1:] |= gas[:, :-1]
-    open_nb[:, :, :-1] |= gas[:, :, 1:]
-    open_nb[:, :, 1:] |= gas[:, :, :-1]
+    gas = np.concatenate([(alpha + phi) < SOLID_FRACTION, np.ones((1,) + alpha.shape[1:], bool)])  # + the gas above the lid
+    faces = ndimage.generate_binary_structure(3, 1)
+    open_nb = ndimage.binary_dilation(gas, structure=faces)[:-1]
     mask = part & open_nb
     mask[:k_floor] = False
     return mask

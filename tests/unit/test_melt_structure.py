@@ -83,15 +83,21 @@ def test_snapshots_are_appended_and_the_restart_file_stays_one_state(tmp_path, s
     assert ds.sizes["time"] == 11 and not snapshots_path(out).exists() and not restart_path(out).exists()
 
 
+def _reference_and_killed(sc, tmp_path):
+    """An uninterrupted run of sc, and the output path of a second run killed after its first restart point."""
+    ref = read_checkpoint(run_melt(sc, tmp_path / "ref.nc", progress=False))
+    out = tmp_path / "run.nc"
+    with pytest.raises(KeyboardInterrupt):
+        run_melt(sc, out, progress=False, halt_after=1)
+    return ref, out
+
+
 def test_resume_over_a_snapshot_the_killed_run_appended(tmp_path, small_scene_dict):
     """Killed after appending a snapshot but before writing its restart point: the resumed run writes that
     snapshot again over the stray one and ends equal to an uninterrupted run."""
     small_scene_dict["numerics"].update(t_end_us=80, checkpoint_every_us=20)
     sc = validate_scene(small_scene_dict)
-    ref = read_checkpoint(run_melt(sc, tmp_path / "ref.nc", progress=False))
-    out = tmp_path / "run.nc"
-    with pytest.raises(KeyboardInterrupt):
-        run_melt(sc, out, progress=False, halt_after=1)
+    ref, out = _reference_and_killed(sc, tmp_path)
     import netCDF4
     with netCDF4.Dataset(snapshots_path(out), "a") as nc:       # a stray record past the restart point
         i = nc.dimensions["time"].size
@@ -107,10 +113,7 @@ def test_a_cut_snapshot_file_restarts_the_run_afresh(tmp_path, small_scene_dict)
     to an uninterrupted run; nothing is lost but the time spent."""
     small_scene_dict["numerics"].update(t_end_us=60, checkpoint_every_us=20)
     sc = validate_scene(small_scene_dict)
-    ref = read_checkpoint(run_melt(sc, tmp_path / "ref.nc", progress=False))
-    out = tmp_path / "run.nc"
-    with pytest.raises(KeyboardInterrupt):
-        run_melt(sc, out, progress=False, halt_after=1)
+    ref, out = _reference_and_killed(sc, tmp_path)
     snap = snapshots_path(out)
     snap.write_bytes(snap.read_bytes()[:1500])
     res = read_checkpoint(run_melt(sc, out, progress=False))

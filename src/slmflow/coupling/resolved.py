@@ -42,6 +42,9 @@ from ..grid import Grid
 #: Sub-cell samples per cell edge in a cell the sphere's surface cuts (max volume error 0.05 % at D = 9Δx).
 VOXEL_SUBSAMPLES = 8
 
+#: |φ_p| left in a cell after its particles are converted, below which it is round-off of the sum and set to 0.
+PHI_ROUNDOFF = 1e-12
+
 #: Particle states (the ``particle_state`` variable of melt.nc).
 POWDER, MELTED, OUTSIDE = 0, 1, 2
 STATE_NAMES = {POWDER: "powder", MELTED: "melted", OUTSIDE: "outside the melt grid"}
@@ -165,7 +168,7 @@ def heat_state(offsets, cells, fracs, live, T, Ts, Tl, above_solidus, any_liquid
 @njit(cache=True)
 def convert(offsets, cells, fracs, which, alpha, phi):
     """Particles `which` become melt: α1 gains each cell's fraction, φ_p loses it (flat fields); φ_p's
-    round-off residue below 1e-12 is set to zero. Where the flow has filled a cell the particle partly
+    round-off residue below PHI_ROUNDOFF is set to zero. Where the flow has filled a cell the particle partly
     covers (α1 + φ_p > 1), α1 gains only up to 1. Returns the metal volume moved and the part of it
     dropped so [cells]."""
     moved = 0.0
@@ -177,7 +180,7 @@ def convert(offsets, cells, fracs, which, alpha, phi):
             add = min(f, max(1.0 - alpha[c], 0.0))
             alpha[c] += add
             phi[c] -= f
-            if abs(phi[c]) < 1e-12:
+            if abs(phi[c]) < PHI_ROUNDOFF:
                 phi[c] = 0.0
             moved += f
             dropped += f - add

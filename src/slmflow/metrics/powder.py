@@ -22,9 +22,7 @@ from scipy import ndimage
 
 from ..config import UM, Scene
 from ..coupling.resolved import MELTED, OUTSIDE, POWDER
-
-#: A cell is solid (metal) for the pore search at α' ≥ this.
-SOLID_FRACTION = 0.5
+from ..diagnostics import METAL_THRESHOLD as SOLID_FRACTION    # a cell is metal at α ≥ ½, as everywhere
 
 
 def metal_fraction(ds: xr.Dataset) -> np.ndarray:
