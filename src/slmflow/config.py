@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 from typing import Any, Literal
 
@@ -21,6 +22,10 @@ from .errors import InputError
 
 UM = 1e-6
 US = 1e-6
+
+#: Round-off allowed when a track's end is checked against the domain's side [µm] (a rotated pattern's
+#: corners land on a side to within cos/sin round-off).
+TRACK_SLACK_UM = 1e-6
 
 #: The finest resolution the laser model accepts: the cell must resolve the beam radius R0 by this many cells.
 MIN_CELLS_PER_RADIUS = 4
@@ -83,13 +88,43 @@ class Laser(_Section):
 
 
 class Scan(_Section):
-    """Scan path: parallel tracks along +x."""
+    """Scan path: parallel tracks, the first from start_um along the direction angle_deg, the next ones
+    offset by the hatch to the left of the scan direction (+y for angle 0); the laser is off while it jumps
+    from one track's end to the next one's start, and for dwell_us after it."""
 
     tracks: int = Field(1, ge=1, description="number of tracks")
     hatch_um: float = Field(0.0, ge=0, description="hatch distance between track centre lines [µm]")
-    pattern: Literal["unidirectional", "bidirectional"] = Field("unidirectional", description="unidirectional: every track along +x; bidirectional: alternate ±x")
+    hatch_DL: float | None = Field(None, gt=0, description="the hatch distance as a fraction of the beam diameter "
+                                   "D_L = 2 R0 (replaces hatch_um when given; the paper's Table 4: 1.25, 1.0, 0.75) [-]")
+    pattern: Literal["unidirectional", "bidirectional"] = Field("unidirectional", description="unidirectional: every "
+                                                                "track along the scan direction; bidirectional: alternate")
     start_um: tuple[float, float] = Field(..., description="(x, y) of the first track's start [µm]")
     length_um: float = Field(..., gt=0, description="length of each track [µm]")
+    dwell_us: float = Field(0.0, ge=0, description="time the laser stays off between the end of a track and the start "
+                            "of the next (the jump itself is instantaneous) [µs]")
+    angle_deg: float = Field(0.0, description="scan direction in the x-y plane, from +x towards +y [deg]; a study's "
+                             "later layers add layer_rotation_deg to it per layer")
+    layer_rotation_deg: float = Field(0.0, description="rotation of the scan pattern from one layer to the next, about "
+                                      "the centre of the pattern (the build cycle: layer n scans at angle_deg + n × this; "
+                                      "a rotation that puts a track outside the domain is refused) [deg]")
+
+    def hatch(self, radius_um: float) -> float:
+        """The hatch distance [µm] (hatch_DL × 2 R0 when hatch_DL is given)."""
+        return self.hatch_um if self.hatch_DL is None else self.hatch_DL * 2 * radius_um
+
+    def track_ends_um(self, radius_um: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+        """((x, y) start, (x, y) end) of every track's centre line [µm], in scan order (bidirectional tracks
+        run back from the end)."""
+        a = math.radians(self.angle_deg)
+        d, n = (math.cos(a), math.sin(a)), (-math.sin(a), math.cos(a))
+        x0, y0 = self.start_um
+        hatch, L = self.hatch(radius_um), self.length_um
+        out = []
+        for i in range(self.tracks):
+            s = (x0 + i * hatch * n[0], y0 + i * hatch * n[1])
+            e = (s[0] + L * d[0], s[1] + L * d[1])
+            out.append((e, s) if self.pattern == "bidirectional" and i % 2 == 1 else (s, e))
+        return out
 
 
 class Physics(_Section):
@@ -182,6 +217,19 @@ class SurfaceSettings(_Section):
                                   "this fraction of its section is balling / discontinuous [-]")
 
 
+class CycleSettings(_Section):
+    """The build cycle (melt → cleanup → replace → layer → melt): which layer a scene melts and how the
+    next melt takes the part below (stages/melt.py --part; a study's ``layers``)."""
+
+    layer: int = Field(0, ge=0, description="the layer this scene melts, from 0 (set by the study for its later "
+                       "layers: the domain grows by powder.roller.layer_um a layer, the scan turns by "
+                       "scan.layer_rotation_deg)")
+    part_temperature: Literal["ambient", "carried"] = Field(
+        "ambient", description="temperature of the part below when the next layer's melt starts: 'ambient' = "
+        "cooled to environment.initial_K (the time between layers is long against the track's), 'carried' = the "
+        "previous melt's final temperature field")
+
+
 class Scene(_Section):
     """One simulation: material + domain + laser + scan + physics + numerics."""
 
@@ -195,6 +243,8 @@ class Scene(_Section):
     numerics: Numerics
     surface: SurfaceSettings = Field(default_factory=SurfaceSettings, description="where and how the solidified "
                                      "surface is measured (metrics)")
+    cycle: CycleSettings = Field(default_factory=CycleSettings, description="the build cycle: the layer and how "
+                                 "the part below enters the next melt")
     powder: "PowderSettings | None" = Field(None, description="the build's powder settings, shared with the pack and "
                                            "layer stages (a study copies its powder section here); used by the melt "
                                            "stage with physics.powder")
@@ -208,14 +258,14 @@ class Scene(_Section):
             raise ValueError(f"domain.cell_um = {d.cell_um}: must be ≤ laser.radius_um/{MIN_CELLS_PER_RADIUS} = "
                              f"{las.radius_um / MIN_CELLS_PER_RADIUS:g} µm")
         Lx, Ly, _ = d.size_um
-        x0, y0 = sc.start_um
-        ys = [y0 + i * sc.hatch_um for i in range(sc.tracks)]
-        if not (0 <= x0 <= Lx and 0 <= x0 + sc.length_um <= Lx):
-            raise ValueError(f"scan.start_um/length_um: track x from {x0} to {x0 + sc.length_um} µm leaves the domain [0, {Lx}] µm")
-        if not (0 <= min(ys) and max(ys) <= Ly):
-            raise ValueError(f"scan.start_um/hatch_um: track centre lines y = {min(ys)}..{max(ys)} µm leave the domain [0, {Ly}] µm")
-        if sc.tracks > 1 and sc.hatch_um <= 0:
+        if sc.tracks > 1 and sc.hatch(las.radius_um) <= 0:
             raise ValueError(f"scan.hatch_um = {sc.hatch_um}: must be > 0 when scan.tracks > 1")
+        for i, ends in enumerate(sc.track_ends_um(las.radius_um)):
+            for x, y in ends:
+                if not (-TRACK_SLACK_UM <= x <= Lx + TRACK_SLACK_UM and -TRACK_SLACK_UM <= y <= Ly + TRACK_SLACK_UM):
+                    raise ValueError(f"scan: track {i + 1} of {sc.tracks} leaves the domain [0, {Lx:g}] × [0, {Ly:g}] µm "
+                                     f"at (x, y) = ({x:.6g}, {y:.6g}) µm (check start_um, length_um, hatch, "
+                                     f"angle_deg)")
         if d.powder_layer_um > 0 and not self.physics.powder:
             raise ValueError(f"domain.powder_layer_um = {d.powder_layer_um}: needs physics.powder = true; allowed: 0")
         return self

@@ -40,7 +40,10 @@ TOPHAT_SUBSAMPLES = 16
 
 @dataclass(frozen=True)
 class ScanPath:
-    """Tracks along ±x at y = y0 + i·hatch, one after another at speed v (instant jump between tracks)."""
+    """Tracks of length L one after another at speed v, the first from (x0, y0) along the direction angle
+    (radians from +x), track i offset by i·hatch to the left of it; bidirectional tracks alternate. Track i
+    is lit over [i·(L/v + dwell), i·(L/v + dwell) + L/v): the jump to the next start is instantaneous and
+    the laser stays off for the dwell after each track."""
 
     x0: float
     y0: float
@@ -49,29 +52,72 @@ class ScanPath:
     tracks: int
     speed: float
     bidirectional: bool
+    dwell: float = 0.0
+    angle: float = 0.0
 
     @classmethod
     def from_scene(cls, scene: Scene) -> "ScanPath":
         s = scene.scan
-        return cls(s.start_um[0] * UM, s.start_um[1] * UM, s.length_um * UM, s.hatch_um * UM, s.tracks,
-                   scene.laser.speed_m_per_s, s.pattern == "bidirectional")
+        return cls(s.start_um[0] * UM, s.start_um[1] * UM, s.length_um * UM, s.hatch(scene.laser.radius_um) * UM,
+                   s.tracks, scene.laser.speed_m_per_s, s.pattern == "bidirectional", s.dwell_us * 1e-6,
+                   math.radians(s.angle_deg))
 
     @property
     def track_time(self) -> float:
         return self.length / self.speed
 
     @property
+    def period(self) -> float:
+        """Time from one track's start to the next's [s]."""
+        return self.track_time + self.dwell
+
+    @property
     def duration(self) -> float:
-        return self.tracks * self.track_time
+        """From the first track's start to the last one's end [s]."""
+        return self.tracks * self.track_time + (self.tracks - 1) * self.dwell
+
+    def track_start(self, i: int) -> float:
+        """Time track i (from 0) starts [s]."""
+        return i * self.period
 
     def position(self, t: float) -> tuple[float, float, bool]:
-        """(X1, Y1, on) of the beam centre at time t [s]."""
+        """(X1, Y1, on) of the beam centre at time t [s] (NaN and off between tracks and after the last)."""
         if t < 0 or t >= self.duration:
             return math.nan, math.nan, False
-        i = min(int(t / self.track_time), self.tracks - 1)
-        s = (t - i * self.track_time) * self.speed
-        x = self.x0 + (self.length - s if (self.bidirectional and i % 2 == 1) else s)
-        return x, self.y0 + i * self.hatch, True
+        i = min(int(t / self.period), self.tracks - 1)
+        s = t - i * self.period
+        if s >= self.track_time:
+            return math.nan, math.nan, False
+        return self._at(i, s * self.speed) + (True,)
+
+    def _at(self, i: int, s: float) -> tuple[float, float]:
+        """(x, y) at distance s along track i."""
+        along = self.length - s if (self.bidirectional and i % 2 == 1) else s
+        c, sn = math.cos(self.angle), math.sin(self.angle)
+        off = i * self.hatch
+        return self.x0 + along * c - off * sn, self.y0 + along * sn + off * c
+
+    def exposure(self, t: float, dt: float) -> tuple[float, float, float]:
+        """(X1, Y1, on_time) for the step [t, t + dt]: the time [s] the laser is on within it, and where the
+        beam is at the first lit instant of the step. Depositing P·on_time per step makes the absorbed energy
+        over a whole path exactly P × the lit time, whatever the steps (the energy audit)."""
+        on, first = 0.0, math.inf
+        i0 = max(0, int(t / self.period))
+        for i in range(i0, self.tracks):
+            a = i * self.period
+            if a >= t + dt:
+                break
+            lo, hi = max(t, a), min(t + dt, a + self.track_time)
+            if hi > lo:
+                on += hi - lo
+                first = min(first, lo)
+        if on == 0.0:
+            return math.nan, math.nan, 0.0
+        X, Y, lit = self.position(first)
+        if not lit:                      # the track's start is lit; round-off put `first` a hair before it
+            i = min(int(first / self.period + 0.5), self.tracks - 1)
+            X, Y = self._at(i, 0.0)
+        return X, Y, on
 
 
 @njit(cache=True)
@@ -235,23 +281,31 @@ class LaserSource:
         j1 = min(g.ny, int(math.ceil((Y + reach) / g.dx)))
         return i0, max(i0, i1), j0, max(j0, j1)
 
-    def column_power(self, t: float) -> tuple[np.ndarray, tuple[int, int, int, int], float]:
-        """Power per column [W] at time t, the window it covers and its sum (≤ absorptivity·P)."""
-        X, Y, on = self.path.position(t)
+    def column_power(self, t: float, dt: float | None = None) -> tuple[np.ndarray, tuple[int, int, int, int], float]:
+        """Power per column [W] at time t, the window it covers and its sum (≤ absorptivity·P). With dt: the
+        mean over the step [t, t + dt], the beam where the step first lights it (ScanPath.exposure)."""
+        if dt is None:
+            X, Y, on = self.path.position(t)
+            frac = 1.0 if on else 0.0
+        else:
+            X, Y, on_time = self.path.exposure(t, dt)
+            frac = on_time / dt if dt > 0 else 0.0
         self.col[:] = 0.0
-        if not on:
+        if frac == 0.0:
             return self.col, (0, 0, 0, 0), 0.0
         w = self._window(X, Y)
+        power = self.power if frac == 1.0 else self.power * frac
         if self.gaussian:
-            tot = _gauss_columns(self.xf, self.yf, X, Y, self.radius, self.power, *w, self.col)
+            tot = _gauss_columns(self.xf, self.yf, X, Y, self.radius, power, *w, self.col)
         else:
-            tot = _tophat_columns(self.xf, self.yf, self.grid.dx, X, Y, self.radius, self.power,
+            tot = _tophat_columns(self.xf, self.yf, self.grid.dx, X, Y, self.radius, power,
                                   TOPHAT_SUBSAMPLES, *w, self.col)
         return self.col, w, tot
 
     def deposit(self, t: float, dt: float, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray) -> float:
-        """Add S1·dt to the enthalpy h [J/m³]; returns the power absorbed by the grid [W]."""
-        col, w, tot = self.column_power(t)
+        """Add S1·dt to the enthalpy h [J/m³] (the step's lit time only); returns the mean power absorbed by
+        the grid over the step [W]."""
+        col, w, tot = self.column_power(t, dt)
         if tot == 0.0:
             return 0.0
         inv_vol = 1.0 / self.grid.cell_volume

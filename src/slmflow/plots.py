@@ -151,7 +151,7 @@ def melt_pool_vs_power(table_csv: str | Path, out: str | Path) -> None:
 def surface_map(surface_nc: str | Path, out: str | Path) -> None:
     """Top view of the solidified surface h(x, y) above the substrate top with its sections marked, and the
     sections' profiles over their evaluation windows (metrics.surface_sections)."""
-    from .metrics import scene_of, section_offsets_m
+    from .metrics import scene_of, section_offsets_m, track_lines
     ds = read_checkpoint(surface_nc, "surface", require=("surface_height",))
     scene = scene_of(ds)
     h = ds["surface_height"].values * 1e6
@@ -162,20 +162,22 @@ def surface_map(surface_nc: str | Path, out: str | Path) -> None:
     fig.colorbar(im, ax=axs[0], label="surface height above the substrate top [µm]")
     if (~solid).any():                                     # still molten at the end: greyed out, not measured
         axs[0].pcolormesh(x, y, np.where(solid, np.nan, 1.0), shading="nearest", cmap="Greys", vmin=0, vmax=2, alpha=0.6)
-    sc = scene.scan
-    for track in range(sc.tracks):
+    tl = track_lines(scene)
+    for track, line in enumerate(tl.lines if tl is not None else []):
+        along = x if tl.axis == "x" else y
         for off in section_offsets_m(scene):
-            yc = sc.start_um[1] + track * sc.hatch_um + off * 1e6
-            j = int(np.clip(np.floor(yc / scene.domain.cell_um), 0, y.size - 1))
-            axs[0].axhline(y[j], color="w", lw=0.8, ls="--")
-            (ln,) = axs[1].plot(x, np.where(solid[j], h[j], np.nan), lw=1.2,
-                                label=f"track {track + 1}, y = {y[j]:.0f} µm ({off * 1e6:+.0f} µm)")
-            axs[1].plot(x, np.where(solid[j], np.nan, h[j]), lw=0.8, ls=":", color=ln.get_color())
+            j = int(np.clip(np.floor((line + off) / (scene.domain.cell_um * 1e-6)), 0, h.shape[tl.axis == "y"] - 1))
+            prof, ok = (h[j], solid[j]) if tl.axis == "x" else (h[:, j], solid[:, j])
+            at = (y if tl.axis == "x" else x)[j]
+            (axs[0].axhline if tl.axis == "x" else axs[0].axvline)(at, color="w", lw=0.8, ls="--")
+            (ln,) = axs[1].plot(along, np.where(ok, prof, np.nan), lw=1.2,
+                                label=f"track {track + 1}, {'yx'[tl.axis == 'y']} = {at:.0f} µm ({off * 1e6:+.0f} µm)")
+            axs[1].plot(along, np.where(ok, np.nan, prof), lw=0.8, ls=":", color=ln.get_color())
     axs[0].set_aspect("equal")
     axs[0].set_xlabel("x [µm]")
     axs[0].set_ylabel("y [µm]")
     axs[0].set_title("top surface at the end; grey: still above the solidus (not measured); sections dashed", fontsize=9)
-    axs[1].set_xlabel("x [µm]")
+    axs[1].set_xlabel(f"{tl.axis if tl is not None else 'x'} [µm] (along the tracks)")
     axs[1].set_ylabel("height above the substrate top [µm]\n(dotted: not yet solid)")
     axs[1].grid(alpha=0.3)
     axs[1].legend(fontsize=7)

@@ -28,7 +28,7 @@ def _bad(d, path, value):
     (("laser", "radius_um"), "wide", "laser.radius_um = 'wide'"),
     (("domain", "cell_um"), 20, "domain.cell_um = 20"),        # coarser than R0/4 = 10
     (("scan", "length_um"), 500, "leaves the domain"),
-    (("scan", "start_um"), [60, 400], "leave the domain"),
+    (("scan", "start_um"), [60, 400], "leaves the domain"),
     (("domain", "powder_layer_um"), 20, "needs physics.powder"),
     (("flow", "darcy_Ck"), 0, "flow.darcy_Ck = 0"),
     (("numerics", "dt_max_us"), -1, "numerics.dt_max_us = -1"),

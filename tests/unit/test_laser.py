@@ -27,12 +27,13 @@ def test_energy_audit_beam_inside(small_scene_dict, dist, model, T):
     sc, g, src = _source(small_scene_dict, distribution=dist, absorption_model=model)
     alpha = metal_fraction_plate(g, sc.domain.substrate_um * 1e-6)
     Tf = np.full(g.shape, T)
+    dt = 1e-9                      # a step well inside the track: lit throughout
     for t in (0.0, 37e-6, 120e-6):
         h = np.zeros(g.shape)
-        P = src.deposit(t, 1.0, alpha, Tf, h)
+        P = src.deposit(t, dt, alpha, Tf, h)
         target = sc.laser.absorptivity * sc.laser.power_W
         assert P == pytest.approx(target, rel=5e-3)
-        assert h.sum() * g.cell_volume == pytest.approx(P, rel=1e-12)
+        assert h.sum() * g.cell_volume == pytest.approx(P * dt, rel=1e-12)
         assert np.all(h[alpha == 0] == 0), "nothing is absorbed in the gas"
 
 
@@ -41,7 +42,7 @@ def test_beer_lambert_profile_follows_eq12(small_scene_dict):
     sc, g, src = _source(small_scene_dict)
     alpha = metal_fraction_plate(g, sc.domain.substrate_um * 1e-6)
     h = np.zeros(g.shape)
-    src.deposit(0.0, 1.0, alpha, np.full(g.shape, 300.0), h)
+    src.deposit(0.0, 1e-9, alpha, np.full(g.shape, 300.0), h)
     X, Y, _ = src.path.position(0.0)
     col = h[:, int(Y / g.dx), int(X / g.dx)]
     metal = col[alpha[:, 0, 0] > 0][::-1]  # top down
@@ -69,3 +70,26 @@ def test_scan_paths():
     x, y, on = p.position(1.5 * p.track_time)   # second track runs back along −x
     assert on and y == pytest.approx(3e-4) and x == pytest.approx(1e-4 + 2e-4)
     assert not p.position(3 * p.track_time)[2]
+
+
+def test_scan_path_dwell_rotation_and_exposure():
+    """A dwell keeps the laser off between tracks; a rotated pattern runs along its angle with the hatch to its
+    left; the lit time of any steps adds up to tracks × L/v exactly (the energy audit over a path)."""
+    import math
+    p = ScanPath(x0=1e-4, y0=1e-4, length=2e-4, hatch=5e-5, tracks=3, speed=1.0, bidirectional=False, dwell=50e-6)
+    assert p.duration == pytest.approx(3 * 200e-6 + 2 * 50e-6)
+    assert not p.position(220e-6)[2] and p.position(260e-6)[2]
+    assert p.position(260e-6)[:2] == pytest.approx((1e-4 + 10e-6, 1.5e-4))
+    q = ScanPath(x0=3e-4, y0=1e-4, length=2e-4, hatch=5e-5, tracks=2, speed=1.0, bidirectional=False,
+                 angle=math.pi / 2)
+    assert q.position(100e-6)[:2] == pytest.approx((3e-4, 2e-4))          # along +y
+    assert q.position(250e-6)[:2] == pytest.approx((2.5e-4, 1.5e-4))      # the hatch to the left: −x
+    rng = np.random.default_rng(3)
+    t, lit = 0.0, 0.0
+    while t < p.duration + 20e-6:
+        dt = float(rng.uniform(0.1e-6, 30e-6))   # steps that straddle track ends and whole dwells
+        X, Y, on = p.exposure(t, dt)
+        assert (on > 0) == np.isfinite(X)
+        lit += on
+        t += dt
+    assert lit == pytest.approx(3 * p.track_time, rel=1e-12)

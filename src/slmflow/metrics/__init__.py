@@ -32,6 +32,8 @@ and the row should not be read as a result. With flow.lid = absorbing that metal
 from __future__ import annotations
 
 import json
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +60,7 @@ def melt_metrics(ds: xr.Dataset, field: tuple[np.ndarray, np.ndarray] | None = N
     scene = scene_of(ds)
     path = ScanPath.from_scene(scene)
     t = ds["diag_time"].values
-    t_last = (path.tracks - 1) * path.track_time
+    t_last = path.track_start(path.tracks - 1)
     win = (t >= t_last + QUASI_STEADY_FROM * path.track_time) & (t <= min(path.duration, scene.t_end_s))
     out: dict = {"stage": "melt", "quasi_steady_samples": int(win.sum())}
     for name, key in (("length", "pool_length"), ("width", "pool_width"), ("depth", "pool_depth")):
@@ -87,7 +89,7 @@ def melt_metrics(ds: xr.Dataset, field: tuple[np.ndarray, np.ndarray] | None = N
     out["width_depth_ratio"] = out["width_um"] / out["depth_um"] if out["depth_um"] > 0 else float("nan")
     out.update(surface_metrics(ds, scene, field))
     out["domain_bound"] = domain_bound(ds, scene, out["width_um"], out["length_um"])
-    out["hatch_um"] = scene.scan.hatch_um
+    out["hatch_um"] = scene.scan.hatch(scene.laser.radius_um)
     out["tracks"] = scene.scan.tracks
     out["speed_m_per_s"] = scene.laser.speed_m_per_s
     st = scene.surface
@@ -135,38 +137,80 @@ def has_powder_track(scene: Scene) -> bool:
     return scene.physics.powder or scene.domain.powder_layer_um > 0
 
 
-def evaluation_columns(x: np.ndarray, scene: Scene) -> np.ndarray:
-    """The x columns of a track's evaluation window: its x range less surface.trim_start_DL beam diameters
-    after its start and trim_end_DL before its end."""
-    st, D_L = scene.surface, 2 * scene.laser.radius_um * UM
-    x0, L = scene.scan.start_um[0] * UM, scene.scan.length_um * UM
-    return (x >= x0 + st.trim_start_DL * D_L) & (x <= x0 + L - st.trim_end_DL * D_L)
+@dataclass(frozen=True)
+class TrackLines:
+    """Where the tracks of a scan lie on the grid for the surface measures: ``axis`` is the grid axis they run
+    along ("x", or "y" for a pattern turned by 90°), ``lines`` the coordinate of each track's centre line
+    across it [m], and [lo, hi] the evaluation window along it [m] (module surface_sections)."""
+
+    axis: str
+    lines: list[float]
+    lo: float
+    hi: float
+
+    def frame(self, h: np.ndarray) -> np.ndarray:
+        """A (y, x) field as (across, along) the tracks."""
+        return h if self.axis == "x" else h.T
+
+
+#: How far from a grid axis a scan direction may be and still count as along it [rad].
+AXIS_TOLERANCE_RAD = 1e-9
+
+
+def track_lines(scene: Scene) -> TrackLines | None:
+    """The tracks' centre lines and evaluation window (TrackLines); None for a scan direction not along a
+    grid axis (a rotated layer at an angle other than a multiple of 90°: its surface sections are not
+    measured). The window is the track's extent less surface.trim_start_DL beam diameters after the
+    pattern's start and trim_end_DL before its end."""
+    sc, st, D_L = scene.scan, scene.surface, 2 * scene.laser.radius_um * UM
+    a = math.radians(sc.angle_deg)
+    d = (math.cos(a), math.sin(a))
+    if abs(abs(d[0]) - 1) < AXIS_TOLERANCE_RAD:
+        k = 0
+    elif abs(abs(d[1]) - 1) < AXIS_TOLERANCE_RAD:
+        k = 1
+    else:
+        return None
+    sgn = 1.0 if d[k] > 0 else -1.0
+    ends = sc.track_ends_um(scene.laser.radius_um)
+    lines = [e[0][1 - k] * UM for e in ends]
+    a0 = sc.start_um[k] * UM
+    L = sc.length_um * UM
+    first, last = a0 + sgn * st.trim_start_DL * D_L, a0 + sgn * (L - st.trim_end_DL * D_L)
+    lo, hi = (first, last) if sgn > 0 else (last, first)        # lo > hi: trims longer than the track, no window
+    return TrackLines("xy"[k], lines, lo, hi)
 
 
 def surface_sections(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray]) -> list[dict]:
     """The measures of metrics/surface.py on every section (track × offset) of the final surface [µm].
 
-    Evaluation window of a section: the track's x range less trim_start_DL · D_L after its start and
-    trim_end_DL · D_L before its end, and less the columns still above the solidus at the end. A section is
-    steady when the means of its window's two halves differ by at most steady_tolerance · |d_m| + Ra."""
+    Evaluation window of a section: the track's extent less trim_start_DL · D_L after its start and
+    trim_end_DL · D_L before its end (track_lines), and less the columns still above the solidus at the end.
+    A section is steady when the means of its window's two halves differ by at most
+    steady_tolerance · |d_m| + Ra. Tracks along y (a layer turned by 90°) are measured the same way on the
+    transposed surface; a scan at another angle gives rows of NaN."""
     st, dx = scene.surface, scene.cell_m
-    h, solid = field
-    x, y = ds["x"].values, ds["y"].values
-    window = evaluation_columns(x, scene)
+    tl = track_lines(scene)
+    nan_keys = ("d_m_um", "ra_um", "ripple_spacing_um", "ripple_amplitude_um", "continuity", "d_m_drift_um")
+    if tl is None:
+        return [{"track": t, "offset_um": o / UM, **{k: float("nan") for k in nan_keys}, "steady": False}
+                for t in range(scene.scan.tracks) for o in section_offsets_m(scene)]
+    h, solid = (tl.frame(f) for f in field)
+    along = ds[tl.axis].values
+    across = ds["y" if tl.axis == "x" else "x"].values
+    window = (along >= tl.lo) & (along <= tl.hi)
     powder = has_powder_track(scene)
     thr = st.track_threshold_um * UM
     rows = []
-    for track in range(scene.scan.tracks):
-        yc = scene.scan.start_um[1] * UM + track * scene.scan.hatch_um * UM
+    for track, yc in enumerate(tl.lines):
         for off in section_offsets_m(scene):
             j = int(np.clip(np.floor((yc + off) / dx), 0, h.shape[0] - 1))
             sel = window & solid[j]
-            xs, z = x[sel], h[j, sel]
-            row = {"track": track, "offset_um": off / UM, "y_um": float(y[j] / UM),
+            xs, z = along[sel], h[j, sel]
+            row = {"track": track, "offset_um": off / UM, "y_um": float(across[j] / UM),
                    "evaluation_length_um": float(sel.sum() * dx / UM), "solidified_fraction": float(sel.sum() / max(1, window.sum()))}
             if xs.size < 2:
-                rows.append(row | {k: float("nan") for k in ("d_m_um", "ra_um", "ripple_spacing_um", "ripple_amplitude_um",
-                                                             "continuity", "d_m_drift_um")} | {"steady": False})
+                rows.append(row | {k: float("nan") for k in nan_keys} | {"steady": False})
                 continue
             d_m, ra = float(np.mean(z)), surface.roughness_ra(xs, z)
             spacing, amp = surface.ripple(xs, z)
@@ -192,10 +236,14 @@ def surface_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.nd
     steps = [b["d_m_um"] - a["d_m_um"] for a, b in zip(centres, centres[1:])]
     out["step_height_um"] = float(np.mean(np.abs(steps))) if steps else float("nan")   # multi-track: between neighbours
     out["track_width_um"] = float("nan")
-    cols = evaluation_columns(ds["x"].values, scene)
-    if has_powder_track(scene) and cols.any():
-        out["track_width_um"] = surface.track_width(ds["y"].values, np.nanmean(field[0][:, cols], axis=1), 0.0,
-                                                    scene.surface.track_threshold_um * UM) / UM
+    tl = track_lines(scene)
+    if tl is not None and has_powder_track(scene):
+        along = ds[tl.axis].values
+        cols = (along >= tl.lo) & (along <= tl.hi)
+        if cols.any():
+            across = ds["y" if tl.axis == "x" else "x"].values
+            out["track_width_um"] = surface.track_width(across, np.nanmean(tl.frame(field[0])[:, cols], axis=1), 0.0,
+                                                        scene.surface.track_threshold_um * UM) / UM
     return out
 
 
