@@ -10,6 +10,7 @@ configfile: "config/config.yaml"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/melt.smk"
 include: "workflow/rules/powder.smk"
+include: "workflow/rules/cycle.smk"
 include: "workflow/rules/aggregate.smk"
 
 

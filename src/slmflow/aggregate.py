@@ -26,6 +26,12 @@ SUMMARY_COLUMNS = ["regime", "speed_m_per_s", "width_um", "depth_um", "length_um
                    "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
 
 
+def layer_of(f: Path) -> int:
+    """The layer of a metrics file results/<study>/<case>/layerNN/metrics.json (0 for another path)."""
+    name = f.parent.name
+    return int(name[5:]) if name.startswith("layer") and name[5:].isdigit() else 0
+
+
 def read_metrics(f: Path) -> dict:
     """A metrics.json file as a dict; InputError naming the file when it is missing or not a JSON object."""
     try:
@@ -47,7 +53,7 @@ def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> 
         f = Path(f)
         case_id = f.parents[1].name
         m = read_metrics(f)
-        row = {"case": case_id, **{k: m.get(k) for k in MELT_POOL_COLUMNS if k != "case"}}
+        row = {"case": case_id, **{k: m.get(k) for k in MELT_POOL_COLUMNS if k != "case"}, "layer": layer_of(f)}
         for axis, value in study.case(case_id).overrides.items():
             col = axis.split(".")[-1]
             if col not in row:
@@ -58,17 +64,17 @@ def melt_pool_table(study_file: str | Path, metrics_files: list[str | Path]) -> 
         rows.append(row)
     df = pd.DataFrame(rows)
     extra = [c for c in df.columns if c not in MELT_POOL_COLUMNS]
-    return df[MELT_POOL_COLUMNS + extra].sort_values(["distribution", "power_W", "case"]).reset_index(drop=True)
+    return df[MELT_POOL_COLUMNS + extra].sort_values(["distribution", "power_W", "case", "layer"]).reset_index(drop=True)
 
 
 def _case_rows(study_file: str | Path, metrics_files: list[str | Path]):
-    """(case id, its swept parameters as columns, its metrics) for each metrics.json file."""
+    """(case id, its swept parameters as columns and its layer, its metrics) for each metrics.json file."""
     study = load_study(study_file)
     for f in metrics_files:
         f = Path(f)
         case_id = f.parents[1].name
         params = {axis.split(".")[-1]: v for axis, v in study.case(case_id).overrides.items()}
-        yield case_id, params, read_metrics(f)
+        yield case_id, {**params, "layer": layer_of(f)}, read_metrics(f)
 
 
 def _need_sections(f, m: dict) -> list[dict]:
@@ -86,7 +92,8 @@ def surface_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd
             rows.append({"case": case_id, **params, "power_W": m.get("power_W"), "distribution": m.get("distribution"),
                          "hatch_um": m.get("hatch_um"), **{k: sec.get(k) for k in SURFACE_COLUMNS}})
     df = pd.DataFrame(rows)
-    return df.loc[:, ~df.columns.duplicated()].sort_values(["distribution", "power_W", "case", "track", "offset_um"]).reset_index(drop=True)
+    return (df.loc[:, ~df.columns.duplicated()].sort_values(["distribution", "power_W", "case", "layer", "track", "offset_um"])
+            .reset_index(drop=True))
 
 
 def summary_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd.DataFrame:
@@ -96,7 +103,7 @@ def summary_table(study_file: str | Path, metrics_files: list[str | Path]) -> pd
         rows.append({"case": case_id, **params, "power_W": m.get("power_W"), "distribution": m.get("distribution"),
                      "hatch_um": m.get("hatch_um"), **{k: m.get(k) for k in SUMMARY_COLUMNS}})
     df = pd.DataFrame(rows)
-    return df.loc[:, ~df.columns.duplicated()].sort_values(["distribution", "power_W", "case"]).reset_index(drop=True)
+    return df.loc[:, ~df.columns.duplicated()].sort_values(["distribution", "power_W", "case", "layer"]).reset_index(drop=True)
 
 
 def write_table(df: pd.DataFrame, out: str | Path) -> None:

@@ -31,6 +31,8 @@ examples:
   slmflow scene config/studies/demo.yaml --case c1234567890 --out scene.yaml
   slmflow melt scene.yaml --out melt.nc
   slmflow melt powder_scene.yaml --powder results/demo/powder/pack.nc --out melt.nc
+  slmflow scene study.yaml --case c1234567890 --layer 1 --out scene1.yaml
+  slmflow melt scene1.yaml --powder layer01/bed.nc --part layer00/cleanup.nc --out layer01/melt.nc
   slmflow metrics melt.nc --out metrics.json
 """
 
@@ -39,7 +41,7 @@ def _cmd_melt(a):
     from .config import load_scene
     from .stages.melt import run_melt
     scene = load_scene(a.config)
-    run_melt(scene, a.out, a.start, powder=a.powder, progress=None if not a.no_progress else False)
+    run_melt(scene, a.out, a.start, powder=a.powder, part=a.part, progress=None if not a.no_progress else False)
 
 
 def _cmd_cleanup(a):
@@ -86,12 +88,17 @@ def _cmd_cases(a):
 
 
 def _cmd_scene(a):
+    from .cycle import layer_scene
     from .study import load_study
-    case = load_study(a.study).case(a.case)
+    study = load_study(a.study)
+    case = study.case(a.case)
+    if a.layer >= max(1, study.layers_of(case)):
+        raise InputError(f"--layer {a.layer}: case {case.id} of {a.study} melts layers 0..{study.layers_of(case) - 1}")
+    scene = layer_scene(case.scene, a.layer, f"{a.study} [{case.id}]")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    body = yaml.safe_dump(case.scene.model_dump(mode="json"), sort_keys=False)
-    head = f"# case {case.id} of {a.study}: {json.dumps(case.overrides, sort_keys=True)}\n"
+    body = yaml.safe_dump(scene.model_dump(mode="json"), sort_keys=False)
+    head = f"# case {case.id} of {a.study}, layer {a.layer}: {json.dumps(case.overrides, sort_keys=True)}\n"
     tmp = out.with_suffix(out.suffix + ".tmp")
     tmp.write_text(head + body)
     tmp.replace(out)
@@ -163,6 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--powder", help="pack or layer checkpoint whose particles are the powder (needs physics.powder: true; "
                    "its substrate top is aligned with the scene's, particles not wholly inside the grid are carried "
                    "through unchanged)")
+    s.add_argument("--part", help="cleanup checkpoint of the layer below (the build cycle: a scene with cycle.layer ≥ 1): "
+                   "its part is the metal the melt starts on, at the ambient or its own temperature "
+                   "(cycle.part_temperature); the bed's fixed particles, the part's stand-ins, are left out")
     _output_args(s)
     s.set_defaults(func=_cmd_melt)
 
@@ -216,9 +226,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("study")
     s.set_defaults(func=_cmd_cases)
 
-    s = sub.add_parser("scene", help="write the full scene YAML of one case of a study")
+    s = sub.add_parser("scene", help="write the full scene YAML of one case of a study (and of one of its layers)")
     s.add_argument("study")
     s.add_argument("--case", required=True)
+    s.add_argument("--layer", type=int, default=0, help="the layer of the build cycle, from 0 (the study's layers: the "
+                   "domain grows by powder.roller.layer_um a layer, the scan turns by scan.layer_rotation_deg)")
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_scene)
 

@@ -56,14 +56,17 @@ class MeltModel:
 
     def __init__(self, scene: Scene, *, material: Material | None = None, tables: PropertyTables | None = None,
                  grid: Grid | None = None, T: np.ndarray | None = None, alpha: np.ndarray | None = None,
-                 enthalpy: np.ndarray | None = None, rate: float | None = None, particles: Particles | None = None):
+                 enthalpy: np.ndarray | None = None, rate: float | None = None, particles: Particles | None = None,
+                 bed_top: float | None = None):
         self.scene = scene
         self.material = material or load_material(scene.material)
         self.tables = tables or build_tables(self.material, dT=table_step(self.material))
         nz, ny, nx = scene.domain.shape
         self.grid = grid or Grid(nz, ny, nx, scene.cell_m)
-        self.bed_top = scene.domain.substrate_um * UM
-        alpha = metal_fraction_plate(self.grid, self.bed_top) if alpha is None else alpha
+        # the surface the pool is measured from (and the laser's "top of the bed"): the plate's top, or for a
+        # later layer of the build cycle the top of the part below (cycle.part_top)
+        self.bed_top = scene.domain.substrate_um * UM if bed_top is None else bed_top
+        alpha = metal_fraction_plate(self.grid, scene.domain.substrate_um * UM) if alpha is None else alpha
         T = np.full(self.grid.shape, scene.environment.initial_K) if T is None else T.copy()
         self.powder = self._powder(particles, alpha)
         if self.powder is None:

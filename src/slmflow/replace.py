@@ -5,7 +5,9 @@ Only where powder can touch: a cell of the part (α1 ≥ ½ after the cleanup) b
 diameter Δx at its centre when it lies above the plate's top (the DEM's floor is the plate plane, so the
 part below it needs no particles) and has a face neighbour that is open gas (α1 + φ_p < ½): the exposed
 surface of the track, not its inside. Unmelted powder (partly melted particles stuck to the track among it)
-stays what it is and is carried over; melted particles are gone (they are in the part).
+stays what it is and is carried over; melted particles are gone (they are in the part). A carried particle
+that overlaps the part's stand-ins is fused to the track (sintered where the melt touched it): it is fixed
+for the next spreading, as the track is, instead of being shot out of the overlap by the contact law.
 """
 
 from __future__ import annotations
@@ -33,3 +35,18 @@ def grid_particles(mask: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]
     k, j, i = np.nonzero(mask)
     pos = np.stack([(i + 0.5) * dx, (j + 0.5) * dx, (k + 0.5) * dx], axis=1)
     return pos, np.full(k.size, 0.5 * dx)
+
+
+def fused_to_part(pos: np.ndarray, rad: np.ndarray, part_pos: np.ndarray, part_rad: np.ndarray) -> np.ndarray:
+    """Mask of the particles (pos, rad) that overlap any of the part's stand-ins (part_pos, part_rad)."""
+    from scipy.spatial import cKDTree
+    fused = np.zeros(rad.size, bool)
+    if rad.size == 0 or part_rad.size == 0:
+        return fused
+    tree = cKDTree(part_pos)
+    reach = rad + part_rad.max()
+    for i, near in enumerate(tree.query_ball_point(pos, reach)):
+        if near:
+            d = np.linalg.norm(part_pos[near] - pos[i], axis=1)
+            fused[i] = bool(np.any(d < rad[i] + part_rad[near]))
+    return fused

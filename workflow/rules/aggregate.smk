@@ -4,7 +4,7 @@
 rule melt_pool_table:
     input:
         study=STUDY_FILE,
-        metrics=expand(f"{RESULTS}/{{case}}/layer00/metrics.json", case=CASES),
+        metrics=LAYER_METRICS,
     output:
         report(f"{RESULTS}/tables/melt_pool.csv", caption="../report/melt_pool_table.rst", category="Tables"),
     log:
@@ -39,7 +39,7 @@ rule melt_pool_figure:
 rule surface_table:
     input:
         study=STUDY_FILE,
-        metrics=expand(f"{RESULTS}/{{case}}/layer00/metrics.json", case=CASES),
+        metrics=LAYER_METRICS,
     output:
         report(f"{RESULTS}/tables/surface.csv", caption="../report/surface_table.rst", category="Tables"),
     log:
@@ -55,7 +55,7 @@ rule surface_table:
 rule summary_table:
     input:
         study=STUDY_FILE,
-        metrics=expand(f"{RESULTS}/{{case}}/layer00/metrics.json", case=CASES),
+        metrics=LAYER_METRICS,
     output:
         report(f"{RESULTS}/tables/summary.csv", caption="../report/summary_table.rst", category="Tables"),
     log:

@@ -23,8 +23,11 @@ STUDY_OUTPUTS = (
     ]
     + expand(f"{RESULTS}/{{case}}/figures/sections.png", case=CASES)
     + expand(f"{RESULTS}/{{case}}/figures/surface.png", case=CASES)
-    + expand(f"{RESULTS}/{{case}}/layer00/replace.nc", case=CASES)
+    + [f"{RESULTS}/{c.id}/layer{n:02d}/{out}" for c in STUDY.cases for n in range(STUDY.layers_of(c))
+       for out in ("replace.nc", "metrics.json")]
 )
+# every melted layer of every case: the metrics files the tables read
+LAYER_METRICS = [f"{RESULTS}/{c.id}/layer{n:02d}/metrics.json" for c in STUDY.cases for n in range(STUDY.layers_of(c))]
 
 # a process map, when the study sweeps power and speed
 if {"laser.power_W", "laser.speed_m_per_s"} <= set(STUDY.axes):
@@ -45,12 +48,30 @@ def layer_below(wildcards):
     return f"{RESULTS}/powder/pack.nc" if n == 1 else f"{RESULTS}/powder/layer{n - 1:02d}.nc"
 
 
+def melt_scene(wildcards):
+    """The scene of a case's layer: the case's own for layer00, the layer's (grown domain, turned scan) after."""
+    n = int(wildcards.layer[5:])
+    return f"{RESULTS}/{wildcards.case}/scene.yaml" if n == 0 else f"{RESULTS}/{wildcards.case}/{wildcards.layer}/scene.yaml"
+
+
 def melt_bed(wildcards):
-    """The powder bed a melt case melts (physics.powder): the pack for layer00, else the layer of that number."""
+    """The powder bed a melt case melts (physics.powder): the study's pack for layer00, else the bed the case's
+    own layer stage spread over its part (the build cycle)."""
     if not STUDY.case(wildcards.case).scene.physics.powder:
         return []
     n = int(wildcards.layer[5:])
-    return f"{RESULTS}/powder/pack.nc" if n == 0 else f"{RESULTS}/powder/layer{n:02d}.nc"
+    return f"{RESULTS}/powder/pack.nc" if n == 0 else f"{RESULTS}/{wildcards.case}/{wildcards.layer}/bed.nc"
+
+
+def melt_part(wildcards):
+    """The part a later layer melts on: the cleaned state of the layer below (none for layer00)."""
+    n = int(wildcards.layer[5:])
+    return [] if n == 0 else f"{RESULTS}/{wildcards.case}/layer{n - 1:02d}/cleanup.nc"
+
+
+def replaced_below(wildcards):
+    """Input of a case's layer stage NN: the part and powder of layer NN−1 as particles (its replace stage)."""
+    return f"{RESULTS}/{wildcards.case}/layer{int(wildcards.n) - 1:02d}/replace.nc"
 
 
 wildcard_constraints:

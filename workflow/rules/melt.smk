@@ -1,5 +1,6 @@
-# Per case: the scene file, the melt stage, the cleanup of its suspended melt, the part replaced by fixed
-# particles for a next layer, its metrics and figures.
+# Per case and layer: the scene file, the melt stage, the cleanup of its suspended melt, the part replaced by
+# fixed particles for a next layer, its metrics; per case the figures of its first layer. The layer stage
+# that spreads a case's next layer over its part is in cycle.smk.
 
 
 rule scene:
@@ -17,10 +18,28 @@ rule scene:
         "slmflow scene {input} --case {wildcards.case} --out {output} > {log} 2>&1"
 
 
+rule layer_scene:
+    input:
+        STUDY_FILE,
+    output:
+        f"{RESULTS}/{{case}}/layer{{n}}/scene.yaml",
+    log:
+        f"{RESULTS}/logs/{{case}}/layer{{n}}/scene.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{case}}/layer{{n}}/scene.tsv"
+    wildcard_constraints:
+        n=r"0[1-9]|[1-9]\d",
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow scene {input} --case {wildcards.case} --layer {wildcards.n} --out {output} > {log} 2>&1"
+
+
 rule melt:
     input:
-        scene=f"{RESULTS}/{{case}}/scene.yaml",
+        scene=melt_scene,
         bed=melt_bed,
+        part=melt_part,
     output:
         f"{RESULTS}/{{case}}/{{layer}}/melt.nc",
     log:
@@ -29,6 +48,7 @@ rule melt:
         f"{RESULTS}/benchmarks/{{case}}/{{layer}}/melt.tsv"
     params:
         powder=lambda wc, input: f"--powder {input.bed}" if input.bed else "",
+        part=lambda wc, input: f"--part {input.part}" if input.part else "",
     threads: 1
     resources:
         mem_mb=4000,
@@ -38,7 +58,7 @@ rule melt:
         # an interrupted run leaves melt.restart.nc next to the output; the rerun resumes from it. Numba
         # gets the threads Snakemake grants the job (by default it takes every core, and --cores 2 then ran
         # two jobs of two spinning OpenMP threads each on two cores)
-        "NUMBA_NUM_THREADS={threads} slmflow melt {input.scene} {params.powder} --out {output} --no-progress > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} slmflow melt {input.scene} {params.powder} {params.part} --out {output} --no-progress > {log} 2>&1"
 
 
 rule cleanup:

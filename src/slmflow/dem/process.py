@@ -38,9 +38,13 @@ class Run:
         self.mat = load_material(scene.material)
         law = bed.contact_law(scene, self.mat)
         self.law = law
+        # the time step follows the smallest free particle: a fixed one (the replace stage's grid-size
+        # stand-ins for the part, radius Δx/2) has no mass in the contact, whose time scale √(m*/k) is then
+        # set by the free particle's mass against a softer contact (smaller effective radius)
         r_min = 0.5 * scene.psd.min_d_um * UM
-        if p.n:
-            r_min = min(r_min, float(p.rad.min()))
+        free = ~p.fixed
+        if free.any():
+            r_min = min(r_min, float(p.rad[free].min()))
         self.dem = DEM(p, law, planes, dt=stable_dt(law, r_min, p.density, scene.contact.time_step_fraction))
         self.gas = None
         if scene.gas.enabled:

@@ -18,10 +18,13 @@ import numba
 
 from .. import simulation
 from ..config import UM, US, Scene
+from ..cycle import part_stand_ins, part_top
 from ..diagnostics import metal_at_lid
 from ..errors import InputError
+from ..grid import Grid
 from ..io.checkpoint import check_grid, read_checkpoint
 from ..io.melt_checkpoint import MeltRecord, restart_path, snapshots_path
+from ..io.part import read_part
 from ..io.particles import bed_in_grid
 from ..melt_model import MeltModel
 
@@ -34,10 +37,13 @@ __all__ = ["run_melt", "restart_path", "snapshots_path"]
 
 
 def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, powder: str | Path | None = None,
-             progress: bool | None = None, halt_after: int | None = None) -> Path:
+             part: str | Path | None = None, progress: bool | None = None, halt_after: int | None = None) -> Path:
     """Run the melt stage of `scene` into `out` (see the module docstring). Returns `out`.
 
     powder: the pack or layer checkpoint whose particles are the powder in the melt (physics.powder).
+
+    part: the cleanup checkpoint of the layer below (the build cycle, io/part.py): its part replaces the bare
+    plate, and the bed's fixed particles (the replace stage's stand-ins for that part) are left out.
 
     halt_after: stop (as if interrupted) after writing this many restart points in this call; for tests.
     """
@@ -50,12 +56,34 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
     if scene.physics.powder != (powder is not None):
         raise InputError("physics.powder = true needs the powder bed (slmflow melt SCENE --powder pack.nc)"
                          if powder is None else f"--powder {powder}: the scene has physics.powder = false; set it true")
+    if part is not None and start is not None:
+        raise InputError("--part and --in: give one start state (the part below, or a temperature field)")
+    if scene.cycle.layer > 0 and part is None:
+        raise InputError(f"cycle.layer = {scene.cycle.layer}: a later layer melts on the part below (slmflow melt "
+                         f"SCENE --part layer{scene.cycle.layer - 1:02d}/cleanup.nc)")
+    grid = Grid(*scene.domain.shape, scene.cell_m)
+    alpha = T = None
+    start_label = ""
+    if part is not None:
+        alpha, T, part_attrs = read_part(part, scene, grid)
+        extra.update(part_attrs)
+        start_label = f"part={part}"
     if powder is not None:
         particles, shift, layer_top = bed_in_grid(powder, scene.domain.substrate_um * UM)
-        extra = {"powder_file": str(powder), "powder_z_shift_m": shift, "powder_layer_top_m": layer_top,
-                 "powder_density_kg_per_m3": particles.density}
-    model = MeltModel(scene, particles=particles)
-    start_label = ""
+        extra.update({"powder_file": str(powder), "powder_z_shift_m": shift, "powder_layer_top_m": layer_top,
+                      "powder_density_kg_per_m3": particles.density})
+        if alpha is not None:
+            stand_in = part_stand_ins(particles, alpha, grid.dx)
+            extra["part_stand_in_particles"] = int(stand_in.sum())
+            particles = particles.subset(~stand_in)
+            if particles.n == 0:
+                raise InputError(f"--powder {powder}: the bed holds only the part's fixed particles, no powder")
+    if alpha is not None:
+        top = part_top(alpha, grid.dx, scene)
+        extra["part_top_m"] = top
+        model = MeltModel(scene, grid=grid, alpha=alpha, T=T, particles=particles, bed_top=top)
+    else:
+        model = MeltModel(scene, grid=grid, particles=particles)
     if start is not None:
         ds0 = read_checkpoint(start, require=("state_T",))
         check_grid(ds0, model.grid, start)

@@ -41,7 +41,13 @@ def run_layer(scene: PowderScene, inp: str | Path, out: str | Path, progress: bo
     if not math.isclose(float(src.attrs["substrate_top_m"]), sub, rel_tol=1e-9):
         raise InputError(f"{inp}: substrate top {float(src.attrs['substrate_top_m']) / UM:g} µm; the scene has "
                          f"domain.substrate_um = {scene.domain.substrate_um}")
-    run, top, extra = spread_layer(scene, below, float(src.attrs["layer_top_m"]), progress)
+    z_below = float(src.attrs["layer_top_m"])
+    room = z_below + scene.roller.layer_um * UM + 2 * scene.psd.max_d_um * UM
+    Lz = scene.domain.size_um[2] * UM
+    if room > Lz:
+        raise InputError(f"{inp}: the layer below tops out at {z_below / UM:g} µm; domain.size_um[z] = {Lz / UM:g} µm "
+                         f"leaves no room for a new layer and its standby heap (needs ≥ {room / UM:g} µm)")
+    run, top, extra = spread_layer(scene, below, z_below, progress)
     ds = write_bed(run, "layer", top, {**extra, "input_checkpoint": str(inp)}, out)
     phi = extra["layer_packing_fraction"]
     if phi < THIN_LAYER_PACKING:

@@ -23,7 +23,7 @@ from ..io.checkpoint import read_checkpoint
 from ..io.particles import write_particles
 from ..materials import load_material
 from ..metrics import scene_of
-from ..replace import exposed_part_cells, grid_particles
+from ..replace import exposed_part_cells, fused_to_part, grid_particles
 
 log = logging.getLogger("slmflow.replace")
 
@@ -58,13 +58,16 @@ def run_replace(cleanup_nc: str | Path, out: str | Path) -> dict:
     if pos.shape[0] == 0 and powder.n == 0:      # a conduction track on a bare plate: the next layer lands on the plate
         log.info("no part above the plate and no powder: the bed is empty")
     pos[:, 2] -= shift
+    fused = fused_to_part(powder.pos, powder.rad, pos, rad) & ~powder.fixed
+    powder.fixed[fused] = True
     start = int(powder.pid.max()) + 1 if powder.n else 0
     track = Particles.create(pos, rad, powder.density, pid=start + np.arange(rad.size), fixed=np.ones(rad.size, bool))
     p = Particles.concat(powder, track) if powder.n else track
-    counts = {"replaced_particles": int(rad.size), "carried_particles": int(powder.n),
+    counts = {"replaced_particles": int(rad.size), "carried_particles": int(powder.n), "fused_particles": int(fused.sum()),
               "part_cells": int((alpha >= 0.5).sum()), "exposed_cells": int(mask.sum())}
     write_particles(p, out, "replace", a["config_json"], sub - shift, layer_top, cleanup_file=str(cleanup_nc),
                     replace_wall_s=wallclock.perf_counter() - t0, **counts)
     log.info("%d fixed particles of %.3g µm for %d exposed cells of %d in the part; %d powder particles "
-             "carried → %s", rad.size, dx / UM, mask.sum(), counts["part_cells"], powder.n, out)
+             "carried (%d fused to the part, fixed) → %s", rad.size, dx / UM, mask.sum(), counts["part_cells"], powder.n,
+             fused.sum(), out)
     return counts
