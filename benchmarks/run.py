@@ -39,6 +39,12 @@
     8, 5 and 4 µm: pool width and depth and particles melted against 4 µm, wall time; the operators' and the
     penalization's shares of a step; the coupled step against the bare-plate flow step on the same 5 µm
     grid → benchmarks/out/powder_track.csv (~6 min).
+(p) The build cycle (issue 31 §7): every stage of the paper's multi-layer case (config/studies/
+    paper_multi_layer.yaml: two layers of two tracks), coarsened to 10 µm cells and the thermal model
+    (the 4 µm flow case takes hours a layer), timed stage by stage, layer 2 against layer 1 beside the
+    growth of its grid; and the flow's active region on two bare-plate tracks with flow (10 µm): its cells
+    while each track is lit, so that a cooled track is seen to leave it → benchmarks/out/cycle_stages.csv,
+    cycle_active_region.csv (~10 min).
 """
 
 from __future__ import annotations
@@ -947,6 +953,88 @@ def powder_track_bench() -> None:
     print(f"  wrote {OUT / 'powder_track.csv'}")
 
 
+def cycle_bench() -> None:
+    """(p): module docstring."""
+    import tempfile
+
+    import pandas as pd
+    import yaml
+
+    from slmflow.cycle import layer_scene
+    from slmflow.melt_model import MeltModel
+    from slmflow.stages.cleanup import run_cleanup
+    from slmflow.stages.melt import run_melt
+    from slmflow.stages.powder import run_layer, run_pack
+    from slmflow.stages.replace import run_replace
+    from slmflow.study import load_study
+    raw = yaml.safe_load((ROOT / "config" / "studies" / "paper_multi_layer.yaml").read_text())
+    raw["base"]["domain"]["cell_um"] = 10
+    raw["base"]["physics"]["flow"] = False
+    raw["base"]["numerics"]["checkpoint_every_us"] = 300
+    d = Path(tempfile.mkdtemp(prefix="cycle_bench_"))
+    (d / "study.yaml").write_text(yaml.safe_dump(raw))
+    study = load_study(d / "study.yaml")
+    case = study.cases[0]
+    rows = []
+
+    def timed(layer, stage, f, *a, **k):
+        t = time.perf_counter()
+        out = f(*a, **k)
+        rows.append({"layer": layer, "stage": stage, "wall_s": time.perf_counter() - t})
+        return out
+
+    timed(0, "pack", run_pack, study.powder, d / "pack.nc", progress=False)
+    bed, part = d / "pack.nc", None
+    cells = []
+    for n in range(case.scene.cycle.layers):
+        sc = layer_scene(case.scene, n)
+        cells.append(math.prod(sc.domain.shape))
+        if n:
+            timed(n, "layer", run_layer, study.powder, d / f"replace{n - 1}.nc", d / f"bed{n}.nc", progress=False)
+            bed = d / f"bed{n}.nc"
+        timed(n, "melt", run_melt, sc, d / f"melt{n}.nc", powder=bed, part=part, progress=False)
+        timed(n, "cleanup", run_cleanup, d / f"melt{n}.nc", d / f"cleanup{n}.nc")
+        timed(n, "replace", run_replace, d / f"cleanup{n}.nc", d / f"replace{n}.nc")
+        part = d / f"cleanup{n}.nc"
+    df = pd.DataFrame(rows)
+    by = df.pivot_table(index="stage", columns="layer", values="wall_s")
+    print(f"  paper multi-layer case at 10 µm, thermal model; cells {cells[0]} → {cells[1]} ({cells[1] / cells[0]:.2f}×)")
+    for stage, r in by.iterrows():
+        l1 = r.get(1, float("nan"))
+        print(f"  {stage:8s} layer 1 {r[0]:7.1f} s" + ("" if math.isnan(l1) else f", layer 2 {l1:7.1f} s ({l1 / r[0]:.2f}×)"))
+    m0, m1 = (df[(df.stage != "pack") & (df.layer == n)].wall_s.sum() for n in (0, 1))
+    print(f"  one layer (melt, cleanup, replace; layer 2 also its layer stage): {m0:.0f} s, {m1:.0f} s ({m1 / m0:.2f}×)")
+    OUT.mkdir(parents=True, exist_ok=True)
+    df.to_csv(OUT / "cycle_stages.csv", index=False, float_format="%.6g")
+    # the active region on two tracks with flow: its cells per step, while each track is lit
+    sc = load_study(ROOT / "config" / "studies" / "demo.yaml").cases[0].scene.model_dump(mode="json")
+    sc["physics"]["flow"] = True
+    sc["domain"]["size_um"] = [560, 300, 300]
+    sc["scan"].update({"tracks": 2, "hatch_DL": 0.75, "start_um": [100, 97.5], "dwell_us": 50})
+    sc["numerics"]["t_end_us"] = 1000
+    from slmflow.config import validate_scene
+    m = MeltModel(validate_scene(sc))
+    path, rec = m.laser.path, []
+    while m.time < m.scene.t_end_s:
+        m.step(min(m.stable_dt(), m.scene.t_end_s - m.time))
+        box = m.flow.box
+        X, Y, on = path.position(m.time)
+        rec.append({"time_us": m.time * 1e6, "lit": on, "track": int(m.time >= path.track_start(1)),
+                    "box_cells": 0 if box is None else math.prod(s.stop - s.start for s in box),
+                    "box_y0_um": np.nan if box is None else box[1].start * m.grid.dx * 1e6,
+                    "box_y1_um": np.nan if box is None else box[1].stop * m.grid.dx * 1e6})
+    ar = pd.DataFrame(rec)
+    ar.to_csv(OUT / "cycle_active_region.csv", index=False, float_format="%.6g")
+    y1 = path.y0 + path.hatch
+    for t in (0, 1):
+        w = ar[(ar.track == t) & ar.lit]
+        late = w[w.time_us > w.time_us.iloc[0] + 0.5 * path.track_time * 1e6]
+        print(f"  track {t + 1} lit: active box {w.box_cells.mean():.0f} cells on average, y from "
+              f"{late.box_y0_um.min():.0f} µm over its second half (track 1 at y = {path.y0 * 1e6:.1f}, "
+              f"track 2 at {y1 * 1e6:.1f} µm)")
+    print(f"  wrote {OUT / 'cycle_stages.csv'}, {OUT / 'cycle_active_region.csv'}")
+
+
 PARTS = {
     "b": ("thermal step on the paper's 180×100×55 grid", lambda bw: thermal_step_speed()),
     "c": ("DEM speed", lambda bw: dem_speed()),
@@ -963,6 +1051,7 @@ PARTS = {
     "m": ("hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm", lambda bw: hard_case_solid_viscosity()),
     "n": ("the pressure solve on a keyhole track", lambda bw: keyhole_pressure()),
     "o": ("powder in the melt: grid ladder, shares, coupled against bare-plate step", lambda bw: powder_track_bench()),
+    "p": ("the build cycle: stage costs of two layers; the active region over two tracks", lambda bw: cycle_bench()),
 }
 
 

@@ -38,6 +38,25 @@ extra_cases:
     scan.start_um: [60, 100]
     scan.length_um: 200
     numerics.t_end_us: 400
+# The build cycle, coarse (issue 31; paper §3.4): two tracks a layer at a hatch of 0.75 D_L, two layers (pack
+# -> melt -> cleanup -> replace -> layer -> melt), the second layer's scan turned by 180 degrees. The thermal
+# model only and a narrower beam (R0 = 40 um) so that both tracks fit the bed's 200 um width and the case
+# stays a minute or two; paper_multi_layer.yaml is the paper's own case.
+  - physics.powder: true
+    cycle.layers: 2
+    laser.radius_um: 40
+    laser.power_W: 100
+    laser.speed_m_per_s: 1.0
+    domain.size_um: [400, 200, 300]
+    domain.substrate_um: 100
+    domain.powder_layer_um: 100
+    scan.tracks: 2
+    scan.hatch_DL: 0.75
+    scan.start_um: [80, 70]
+    scan.length_um: 240
+    scan.dwell_us: 50
+    scan.layer_rotation_deg: 180
+    numerics.t_end_us: 1000
 # The build's powder (DEM, paper §2.1/§3.1): a small bed packed on the substrate, then one roller-spread
 # layer. Its material is the base's; its DEM box is its own (x and y those of the powder case above, the
 # substrate tops aligned by the melt stage).

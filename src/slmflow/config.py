@@ -221,6 +221,9 @@ class CycleSettings(_Section):
     """The build cycle (melt → cleanup → replace → layer → melt): which layer a scene melts and how the
     next melt takes the part below (stages/melt.py --part; a study's ``layers``)."""
 
+    layers: int = Field(1, ge=1, description="layers the build melts, one after another on the part of the one "
+                        "below (needs physics.powder: each later layer is spread powder); a study's top-level "
+                        "`layers:` sets it for every powder case that does not set its own")
     layer: int = Field(0, ge=0, description="the layer this scene melts, from 0 (set by the study for its later "
                        "layers: the domain grows by powder.roller.layer_um a layer, the scan turns by "
                        "scan.layer_rotation_deg)")
@@ -266,6 +269,11 @@ class Scene(_Section):
                     raise ValueError(f"scan: track {i + 1} of {sc.tracks} leaves the domain [0, {Lx:g}] × [0, {Ly:g}] µm "
                                      f"at (x, y) = ({x:.6g}, {y:.6g}) µm (check start_um, length_um, hatch, "
                                      f"angle_deg)")
+        if self.cycle.layers > 1 and not self.physics.powder:
+            raise ValueError(f"cycle.layers = {self.cycle.layers}: needs physics.powder = true (a later layer is spread "
+                             f"powder); allowed on a bare plate: 1")
+        if self.cycle.layer >= self.cycle.layers:
+            raise ValueError(f"cycle.layer = {self.cycle.layer}: must be < cycle.layers = {self.cycle.layers}")
         if d.powder_layer_um > 0 and not self.physics.powder:
             raise ValueError(f"domain.powder_layer_um = {d.powder_layer_um}: needs physics.powder = true; allowed: 0")
         return self

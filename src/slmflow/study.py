@@ -45,8 +45,9 @@ class StudySpec(BaseModel):
                                           "scene.powder): a powder scene whose material and domain default to the base's")
     powder_layers: int = Field(1, ge=0, description="layer stages after pack on the study's own bed, without melting "
                                "(results/<study>/powder/layerNN.nc: the spreading alone, for its packing figures)")
-    layers: int = Field(1, ge=1, description="layers each powder case melts (the build cycle, cycle.py): layer 0 on the "
-                        "pack; layer n on the part of layer n − 1 (cleanup → replace → a roller-spread layer → melt)")
+    layers: int | None = Field(None, ge=1, description="layers each powder case melts (the build cycle, cycle.py): layer 0 "
+                               "on the pack; layer n on the part of layer n − 1 (cleanup → replace → a roller-spread "
+                               "layer → melt); sets cycle.layers of every powder case that does not set its own")
 
 
 @dataclass(frozen=True)
@@ -64,12 +65,11 @@ class Study:
     cases: list[Case]
     powder: PowderScene | None = None
     powder_layers: int = 0
-    layers: int = 1
 
-    def layers_of(self, case: "Case") -> int:
-        """Layers the case melts: the study's ``layers`` for a powder case, 1 for a bare plate (no powder to
-        spread a next layer of)."""
-        return self.layers if case.scene.physics.powder else 1
+    @staticmethod
+    def layers_of(case: "Case") -> int:
+        """Layers the case melts (its cycle.layers; 1 on a bare plate)."""
+        return case.scene.cycle.layers
 
     def materials(self) -> set[str]:
         """The materials its cases and its powder section name (names or paths, as written)."""
@@ -126,6 +126,8 @@ def load_study(path: str | Path) -> Study:
             tree["powder"] = powder.settings.model_dump(mode="json")
         for k, v in overrides.items():
             _set_dotted(tree, k, v, str(path))
+        if spec.layers is not None and (tree.get("physics") or {}).get("powder"):
+            tree.setdefault("cycle", {}).setdefault("layers", spec.layers)
         label = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "base"
         scene = validate_scene(tree, f"{path} [{label}]")
         if scene.physics.powder and powder is None:
@@ -135,16 +137,14 @@ def load_study(path: str | Path) -> Study:
     if len(set(ids)) != len(ids):
         raise InputError(f"{path}: sweep produces duplicate cases (repeated values on an axis, or an extra case "
                          f"equal to another)")
-    if spec.layers > 1 and not any(c.scene.physics.powder for c in cases):
+    if (spec.layers or 1) > 1 and not any(c.scene.physics.powder for c in cases):
         raise InputError(f"{path}: layers = {spec.layers}: needs a case with physics.powder = true (the next layers are "
                          f"spread powder); allowed on a bare-plate study: 1")
-    study = Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0,
-                  spec.layers)
-    if spec.layers > 1:                        # every later layer's scene must fit: refused here, not in a job
-        from .cycle import layer_scene
-        for c in cases:
-            for n in range(1, study.layers_of(c)):
-                layer_scene(c.scene, n, f"{path} [{c.id}]")
+    study = Study(spec.name, spec.description, dict(spec.sweep), cases, powder, spec.powder_layers if powder else 0)
+    from .cycle import layer_scene
+    for c in cases:                            # every later layer's scene must fit: refused here, not in a job
+        for n in range(1, study.layers_of(c)):
+            layer_scene(c.scene, n, f"{path} [{c.id}]")
     for name in sorted(study.materials()):     # a material no stage can load makes the study invalid too
         load_material(name)
     return study

@@ -31,7 +31,7 @@ def two_track_scene(hatch_um):
     3 R0 window stays inside the grid."""
     return validate_scene({
         "material": "Ti6Al4V",
-        "domain": {"size_um": [420, 300, 120], "cell_um": 10, "substrate_um": 80},
+        "domain": {"size_um": [420, 320, 120], "cell_um": 10, "substrate_um": 80},
         "laser": {"power_W": 100, "radius_um": 40, "speed_m_per_s": 1.0, "absorptivity": 0.5},
         "scan": {"tracks": 2, "hatch_um": hatch_um, "start_um": [120, 120], "length_um": 180, "dwell_us": 20},
         "physics": {"evaporation": False, "radiation": False, "convection": False},
@@ -40,39 +40,36 @@ def two_track_scene(hatch_um):
 
 
 def test_overlapping_tracks_melt_the_seam_twice():
-    """The second track, over metal the first one preheated, melts a wider pool; the cells between the two
-    centre lines that the first track melted melt again under the second (hatch 60 µm, 25 % of the two
-    pools' mean width overlapping at least); the energy absorbed over the path (with its dwell) is
-    absorptivity × P × the lit time to round-off."""
-    sc = two_track_scene(60)
+    """Two tracks 75 µm apart, a quarter of the first pool's 100 µm width overlapping: the second track, over
+    metal the first one preheated, melts a wider pool, and the seam between the centre lines that the first
+    track melted melts again under the second; the energy absorbed over the path (with its dwell) is
+    absorptivity × P × the lit time (the Gaussian beyond its 3 R0 window, 4e-9 of P, aside).
+
+    Each track's melted region is the metal above the liquidus while its beam crosses the window
+    x = 200–260 µm (past the start transient), so the first track's cooling tail is not counted twice."""
+    hatch = 75
+    sc = two_track_scene(hatch)
     m = MeltModel(sc)
     path = m.laser.path
-    t_switch = path.track_start(1)
     Tl = m.material.spec.liquidus_K
+    x, y = m.grid.centres("x"), m.grid.centres("y")
+    window = (x > 200 * UM) & (x < 260 * UM)
     peak = [np.full(m.grid.shape, -np.inf), np.full(m.grid.shape, -np.inf)]
     while m.time < sc.t_end_s:
         m.step(min(m.stable_dt(), sc.t_end_s - m.time))
-        np.maximum(peak[m.time > t_switch], m.T, out=peak[m.time > t_switch])
-    lit = 2 * path.track_time
-    assert m.tally.absorbed == pytest.approx(0.5 * 100 * lit, rel=1e-8)      # the Gaussian beyond 3 R0: 4e-9
-    top = int(round(80 / 10)) - 1                       # the plate's top layer of cells
-    y = m.grid.centres("y")
-    x = m.grid.centres("x")
-    steady = (x > 120 * UM + 80 * UM) & (x < 300 * UM - 40 * UM)  # past the start transient, before the end
-
-    def width(p):
-        molten = p[top][:, steady] >= Tl
-        rows = np.nonzero(molten.any(axis=1))[0]
-        return (rows[-1] - rows[0] + 1) * m.grid.dx, molten
-
-    W1, melt1 = width(peak[0])
-    W2, melt2 = width(peak[1])
+        X, _, on = path.position(m.time)
+        if on and X >= 200 * UM:
+            track = int(m.time >= path.track_start(1))
+            np.maximum(peak[track], m.T, out=peak[track])
+    assert m.tally.absorbed == pytest.approx(0.5 * 100 * 2 * path.track_time, rel=1e-8)
+    top = 80 // 10 - 1                                  # the plate's top layer of cells
+    melted = [(p[top][:, window] >= Tl).any(axis=1) for p in peak]
+    W1, W2 = (m.grid.dx * (np.nonzero(mk)[0][-1] - np.nonzero(mk)[0][0] + 1) for mk in melted)
+    assert W1 == pytest.approx(4 * hatch * UM / 3, abs=m.grid.dx), "the first pool is 4/3 of the hatch wide"
     assert W2 > W1, (W1, W2)
-    overlap = (0.5 * (W1 + W2) - 60 * UM) / (0.5 * (W1 + W2))
-    assert overlap >= 0.25, overlap
-    seam = (y > 120 * UM) & (y < 180 * UM)
-    twice = melt1 & melt2 & seam[:, None]
-    assert twice.any(axis=1).sum() >= 2, "the seam between the centre lines melts under both tracks"
+    seam = (y > 120 * UM) & (y < 195 * UM)
+    assert (melted[0] & melted[1] & seam).sum() >= 2, "the seam melts under both tracks"
+    assert not (melted[0] & (y > 195 * UM)).any(), "the first track did not reach the second's centre line"
 
 
 @pytest.fixture(scope="module")
