@@ -110,12 +110,15 @@ def test_schema_in_sync():
 
 def test_studies_expand_with_stable_ids():
     st = load_study(ROOT / "config" / "studies" / "demo.yaml")
-    assert len(st.cases) == 9      # power × distribution × physics.flow, and one extra case (the powder track)
+    assert len(st.cases) == 10     # power × distribution × physics.flow, and two extra cases (powder track, cycle)
     again = load_study(ROOT / "config" / "studies" / "demo.yaml")
     assert [c.id for c in st.cases] == [c.id for c in again.cases]
-    assert len({c.id for c in st.cases}) == 9
-    extra = st.cases[-1].scene
+    assert len({c.id for c in st.cases}) == 10
+    extra = st.cases[-2].scene
     assert extra.physics.powder and extra.laser.power_W == 200 and extra.laser.distribution == "gaussian"
+    cycle = st.cases[-1].scene
+    assert cycle.physics.powder and cycle.cycle.layers == 2 and cycle.scan.tracks == 2
+    assert [st.layers_of(c) for c in st.cases] == [1] * 9 + [2]
     paper = load_study(ROOT / "config" / "studies" / "paper_single_track.yaml")
     assert {c.scene.domain.cell_um for c in paper.cases} == {4.0}
 
