@@ -126,7 +126,9 @@ def powder_table(beds: list[str | Path]) -> pd.DataFrame:
         p, ds = read_particles(f)
         a = ds.attrs
         wall = float(a["wall_time_s"])
-        rows.append({"stage": a["stage"], "file": Path(f).name, "particles": p.n,
+        f = Path(f)
+        name = "/".join(f.parts[-3:]) if f.name == "bed.nc" else f.name     # a cycle's bed: <case>/layerNN/bed.nc
+        rows.append({"stage": a["stage"], "file": name, "particles": p.n,
                      "layer_packing_fraction": float(a["layer_packing_fraction"]), "gas_model": a["gas_model"],
                      "contacts": int(a["contacts"]), "steps": int(a["steps"]),
                      "simulated_time_us": float(a["simulated_time_s"]) * 1e6, "wall_s": wall,

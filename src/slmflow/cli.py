@@ -147,6 +147,8 @@ def _output_args(s: argparse.ArgumentParser) -> None:
     """--out and --no-progress, shared by the stage commands."""
     s.add_argument("--out", required=True, help="output netCDF checkpoint")
     s.add_argument("--no-progress", action="store_true", help="plain log lines even on a terminal")
+    s.add_argument("--log", help="also append the log lines to this file (it keeps a killed run's lines and its "
+                   "resume's; the pipeline keeps melt.log beside melt.nc)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -263,9 +265,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr,
-                        format="%(asctime)s %(name)s: %(message)s", datefmt="%H:%M:%S")
+    fmt = "%(asctime)s %(name)s: %(message)s"
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, stream=sys.stderr, format=fmt,
+                        datefmt="%H:%M:%S")
     try:
+        if getattr(args, "log", None):
+            try:
+                Path(args.log).parent.mkdir(parents=True, exist_ok=True)
+                fh = logging.FileHandler(args.log, mode="a", encoding="utf-8")
+            except OSError as exc:
+                raise InputError(f"--log {args.log}: cannot append to it ({exc.strerror})") from None
+            fh.setFormatter(logging.Formatter(fmt, datefmt="%Y-%m-%d %H:%M:%S"))     # a log across days: dated
+            logging.getLogger().addHandler(fh)
         out = getattr(args, "out", None)
         if out is not None and Path(out).is_dir():      # before any work: a stage writes its file at the end
             raise InputError(f"--out {out}: is a directory; give the file to write")

@@ -50,3 +50,14 @@ def by_size(kernel):
         return (kernel if args[0].size >= PARALLEL_MIN_SIZE else serial)(*args)
     call.parallel, call.serial = kernel, serial
     return call
+
+
+def cached(*kernels) -> bool:
+    """Whether every one of these njit(cache=True) kernels has an entry in Numba's cache (False: the run
+    compiles it first, which takes minutes for the flow). Reads Numba's cache index path (a private
+    attribute, stable since Numba 0.49); True when it cannot tell, so the caller stays quiet."""
+    import os
+    try:
+        return all(os.path.exists(k._cache._cache_file._index_path) for k in kernels)
+    except AttributeError:
+        return True

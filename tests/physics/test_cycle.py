@@ -212,3 +212,22 @@ def test_a_track_outside_the_domain_is_refused(tmp_path, scan, needle):
         load_study(bad)
     r = run_cli("validate", bad)
     assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_part_read_back_as_metal_cooled_or_carried(cycle):
+    """The next melt starts on the cleaned part: its α1 in the same cells of the taller grid (gas above), at the
+    initial temperature (cycle.part_temperature = ambient) or at the previous melt's final one (carried)."""
+    from slmflow.grid import Grid
+    from slmflow.io.part import read_part
+    _, _, s1, f = cycle
+    grid = Grid(*s1.domain.shape, s1.cell_m)
+    with xr.open_dataset(f["clean0"]) as c:
+        a0, T0 = c["alpha1"].values, c["state_T"].values
+    nz = a0.shape[0]
+    alpha, T, _ = read_part(f["clean0"], s1, grid)
+    assert T is None and np.array_equal(alpha[:nz], a0) and not alpha[nz:].any() and grid.nz > nz
+    carried = s1.model_copy(update={"cycle": s1.cycle.model_copy(update={"part_temperature": "carried"})})
+    _, T, _ = read_part(f["clean0"], carried, grid)
+    assert np.array_equal(T[:nz], T0) and np.all(T[nz:] == s1.environment.initial_K)
+    with pytest.raises(InputError, match="x-y cells"):
+        read_part(f["clean0"], s1, Grid(grid.nz, grid.ny + 1, grid.nx, grid.dx))

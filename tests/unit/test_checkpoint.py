@@ -57,3 +57,15 @@ def test_atomic_write_leaves_no_half_file(tmp_path):
     with pytest.raises(RuntimeError):
         write_checkpoint(Boom({"a": ("x", np.arange(3.0))}), target)
     assert not target.exists() and not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_outputs_take_the_users_umask(tmp_path, umask):
+    """A checkpoint is readable as any file the user creates (mkstemp alone made every output 0600)."""
+    import os
+    old = os.umask(umask)
+    try:
+        out = write_checkpoint(xr.Dataset({"a": ("x", np.arange(3.0))}), tmp_path / "x.nc")
+    finally:
+        os.umask(old)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask

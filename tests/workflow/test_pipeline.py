@@ -132,6 +132,8 @@ def test_cycle_killed_between_stages_and_inside_the_second_melt_resumes(tmp_path
     assert "rule pack:" not in r.stderr and "rule cycle_layer:" not in r.stderr, "done work was rerun"
     assert all(p.stat().st_mtime_ns == t for p, t in done.items())
     assert "resuming from" in (res / "logs" / case / "layer01" / "melt.log").read_text()
+    history = (l1 / "melt.log").read_text()            # beside melt.nc: the killed run's lines, then the resume's
+    assert history.index("starting") < history.index("resuming from")
     ref = tmp_path / "ref.nc"
     r = subprocess.run([str(BIN / "slmflow"), "melt", l1 / "scene.yaml", "--powder", l1 / "bed.nc", "--part",
                         l0 / "cleanup.nc", "--out", ref, "--no-progress"], capture_output=True, text=True,

@@ -1,5 +1,6 @@
 # Builds the sweep from the study file: one chain of jobs per case, case ids from slmflow.study.
 import sys
+from pathlib import Path
 
 from slmflow.errors import InputError
 from slmflow.study import load_study
@@ -37,7 +38,9 @@ if {"laser.power_W", "laser.speed_m_per_s"} <= set(STUDY.axes):
 BED_NAMES = (
     ["pack"] + [f"layer{n:02d}" for n in range(1, STUDY.powder_layers + 1)] if STUDY.powder is not None else []
 )
-POWDER_BEDS = [f"{RESULTS}/powder/{b}.nc" for b in BED_NAMES]
+POWDER_BEDS = [f"{RESULTS}/powder/{b}.nc" for b in BED_NAMES] + [
+    f"{RESULTS}/{c.id}/layer{n:02d}/bed.nc" for c in STUDY.cases for n in range(1, STUDY.layers_of(c))
+]  # the study's own beds, then the ones the build cycle spread over each case's part
 if BED_NAMES:
     STUDY_OUTPUTS += [f"{RESULTS}/tables/powder.csv"] + [f"{RESULTS}/powder/figures/{b}.png" for b in BED_NAMES]
 

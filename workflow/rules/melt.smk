@@ -49,6 +49,7 @@ rule melt:
     params:
         powder=lambda wc, input: f"--powder {input.bed}" if input.bed else "",
         part=lambda wc, input: f"--part {input.part}" if input.part else "",
+        history=lambda wc, output: str(Path(output[0]).with_suffix(".log")),
     threads: 1
     resources:
         mem_mb=4000,
@@ -58,7 +59,10 @@ rule melt:
         # an interrupted run leaves melt.restart.nc next to the output; the rerun resumes from it. Numba
         # gets the threads Snakemake grants the job (by default it takes every core, and --cores 2 then ran
         # two jobs of two spinning OpenMP threads each on two cores)
-        "NUMBA_NUM_THREADS={threads} slmflow melt {input.scene} {params.powder} {params.part} --out {output} --no-progress > {log} 2>&1"
+        # melt.log beside melt.nc collects every attempt (Snakemake deletes {log} before it reruns a job, so a
+        # killed run's lines would be lost with it)
+        "NUMBA_NUM_THREADS={threads} slmflow melt {input.scene} {params.powder} {params.part} --out {output} "
+        "--log {params.history} --no-progress > {log} 2>&1"
 
 
 rule cleanup:

@@ -56,12 +56,22 @@ def global_attrs(stage: str, config_json: str, simulated_time_s: float, steps: i
     return attrs
 
 
+def temporary_beside(path: Path) -> str:
+    """A new empty temporary file next to `path` with the permissions a plainly created file gets under the
+    user's umask (mkstemp makes it 0600, and the rename would keep that for the checkpoint)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(tmp, 0o666 & ~mask)
+    return tmp
+
+
 def write_checkpoint(ds: xr.Dataset, path: str | Path) -> Path:
     """Write to a temporary file next to `path`, fsync, then rename: never a half file under `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    tmp = temporary_beside(path)
     try:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
         with open(tmp, "rb+") as fh:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import logging
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -32,7 +31,7 @@ import xarray as xr
 
 from ..diagnostics import MELT_DIAGNOSTICS
 from ..errors import InputError
-from .checkpoint import global_attrs, grid_coords, read_checkpoint, write_checkpoint
+from .checkpoint import global_attrs, grid_coords, read_checkpoint, temporary_beside, write_checkpoint
 from .particles import particle_vars
 
 log = logging.getLogger("slmflow.melt")
@@ -362,8 +361,7 @@ class MeltRecord:
         """A new snapshot file (coordinates, an empty unlimited time, the snapshot variables), made atomically."""
         m = self.model
         self.out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.snapshots.name}.", suffix=".tmp", dir=self.out.parent)
-        os.close(fd)
+        tmp = temporary_beside(self.snapshots)
         try:
             with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
                 for name, c in self._coords().items():

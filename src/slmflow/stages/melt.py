@@ -36,6 +36,20 @@ DEFAULT_DIAG_PER_CHECKPOINT = 10
 __all__ = ["run_melt", "restart_path", "snapshots_path"]
 
 
+def _say_if_compiling(model: MeltModel) -> None:
+    """A first run on a machine compiles the kernels before its first step (~1 min for the thermal model,
+    ~3 min with the flow, in silence otherwise); say so."""
+    from ..jit import cached
+    from ..thermal import conduct_update
+    kernels = [conduct_update]
+    if model.flow is not None:
+        from ..flow.multigrid import dot_product
+        kernels.append(dot_product)
+    if not cached(*kernels):
+        log.info("compiling the numerical kernels (first run with this code on this machine: about %s; cached "
+                 "for later runs)", "3 minutes" if model.flow is not None else "a minute")
+
+
 def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, powder: str | Path | None = None,
              part: str | Path | None = None, progress: bool | None = None, halt_after: int | None = None) -> Path:
     """Run the melt stage of `scene` into `out` (see the module docstring). Returns `out`.
@@ -92,10 +106,13 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
         start_label = str(start)
     if powder is not None:
         start_label += f" powder={powder}"
+    _say_if_compiling(model)
     rec = MeltRecord(model, out, start_label, extra)
     if rec.resume():
         log.info("resuming from %s at t = %.3f µs (step %d)", rec.restart, model.time / US, model.steps)
     else:
+        log.info("starting %s: %d cells of %.3g µm, %.0f µs, terms %s", out, model.grid.ncells, scene.domain.cell_um,
+                 scene.numerics.t_end_us, " ".join(model.active_terms))
         rec.begin()
 
     # run
