@@ -72,11 +72,17 @@ def _load_any(path):
 def _cmd_validate(a):
     from .materials import load_material
     from .study import Study
+    from .cycle import layer_scene
+    from .resources import check_melt
     obj = _load_any(a.file)
     if isinstance(obj, Study):                  # load_study has loaded its materials
+        for c in obj.cases:                     # every melt of every layer must fit
+            for n in range(obj.layers_of(c)):
+                check_melt(layer_scene(c.scene, n), f"{a.file} [{c.id}, layer {n}]")
         print(f"{a.file}: study {obj.name!r}, {len(obj.cases)} valid cases")
     else:
         load_material(obj.material)             # an unknown material stops every stage: bad input here too
+        check_melt(obj, str(a.file))
         print(f"{a.file}: valid scene, grid (z, y, x) = {obj.domain.shape}")
 
 

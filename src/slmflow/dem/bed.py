@@ -34,8 +34,16 @@ def solid_density(mat: Material, T_K: float = 300.0) -> float:
 
 
 def draw_radii(scene: PowderScene, rng: np.random.Generator, volume_m3: float) -> np.ndarray:
-    """Radii [m] whose total sphere volume first exceeds volume_m3 (drawn in batches, deterministic)."""
+    """Radii [m] whose total sphere volume first exceeds volume_m3 (drawn in batches, deterministic); refused
+    (InputError) when that is more particles than a run may hold (resources.check_particles)."""
+    from ..resources import check_particles
     ps = scene.psd
+    if ps.kind == "tabulated":
+        e, f = np.asarray(ps.table_edges_um), np.asarray(ps.table_fractions)
+        mean_d = float(np.sum(0.5 * (e[1:] + e[:-1]) * f) / np.sum(f))
+    else:
+        mean_d = ps.mean_diameter_um
+    check_particles(volume_m3, mean_d * UM, "powder")
     out = np.empty(0)
     vol = 0.0
     while vol < volume_m3:

@@ -25,6 +25,7 @@ from ..grid import Grid
 from ..io.checkpoint import check_grid, read_checkpoint
 from ..io.melt_checkpoint import MeltRecord, restart_path, snapshots_path
 from ..io.part import read_part
+from ..resources import check_melt
 from ..io.particles import bed_in_grid
 from ..melt_model import MeltModel
 
@@ -62,6 +63,7 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
     halt_after: stop (as if interrupted) after writing this many restart points in this call; for tests.
     """
     out = Path(out)
+    check_melt(scene, f"melt {out}")            # before anything is allocated
     t_wall = wallclock.perf_counter()
     if scene.numerics.threads:
         numba.set_num_threads(min(scene.numerics.threads, numba.config.NUMBA_NUM_THREADS))
