@@ -1006,33 +1006,51 @@ def cycle_bench() -> None:
     print(f"  one layer (melt, cleanup, replace; layer 2 also its layer stage): {m0:.0f} s, {m1:.0f} s ({m1 / m0:.2f}×)")
     OUT.mkdir(parents=True, exist_ok=True)
     df.to_csv(OUT / "cycle_stages.csv", index=False, float_format="%.6g")
-    # the active region on two tracks with flow: its cells per step, while each track is lit
+    print(f"  wrote {OUT / 'cycle_stages.csv'}")
+
+
+def cycle_active_region() -> None:
+    """(q): module docstring."""
+    import pandas as pd
+
+    from slmflow.config import validate_scene
+    from slmflow.melt_model import MeltModel
+    from slmflow.study import load_study
     sc = load_study(ROOT / "config" / "studies" / "demo.yaml").cases[0].scene.model_dump(mode="json")
     sc["physics"]["flow"] = True
-    sc["domain"]["size_um"] = [560, 300, 300]
-    sc["scan"].update({"tracks": 2, "hatch_DL": 0.75, "start_um": [100, 97.5], "dwell_us": 50})
-    sc["numerics"]["t_end_us"] = 1000
-    from slmflow.config import validate_scene
+    sc["flow"]["lid"] = "absorbing"
+    sc["domain"]["size_um"] = [560, 420, 300]
+    sc["laser"]["power_W"] = 150
+    sc["scan"].update({"tracks": 2, "hatch_DL": 1.0, "start_um": [100, 140], "dwell_us": 200})
+    sc["numerics"]["t_end_us"] = 1500
     m = MeltModel(validate_scene(sc))
     path, rec = m.laser.path, []
+    t0 = time.perf_counter()
     while m.time < m.scene.t_end_s:
         m.step(min(m.stable_dt(), m.scene.t_end_s - m.time))
         box = m.flow.box
-        X, Y, on = path.position(m.time)
-        rec.append({"time_us": m.time * 1e6, "lit": on, "track": int(m.time >= path.track_start(1)),
+        rec.append({"time_us": m.time * 1e6, "lit": m.laser.path.position(m.time)[2],
+                    "track": int(m.time >= path.track_start(1)),
                     "box_cells": 0 if box is None else math.prod(s.stop - s.start for s in box),
                     "box_y0_um": np.nan if box is None else box[1].start * m.grid.dx * 1e6,
                     "box_y1_um": np.nan if box is None else box[1].stop * m.grid.dx * 1e6})
     ar = pd.DataFrame(rec)
+    OUT.mkdir(parents=True, exist_ok=True)
     ar.to_csv(OUT / "cycle_active_region.csv", index=False, float_format="%.6g")
-    y1 = path.y0 + path.hatch
+    y0, y1, end1 = path.y0 * 1e6, (path.y0 + path.hatch) * 1e6, (path.track_start(0) + path.track_time) * 1e6
+    print(f"  150 W tracks at y = {y0:.0f} and {y1:.0f} µm, 10 µm cells, {path.dwell * 1e6:.0f} µs dwell; "
+          f"{time.perf_counter() - t0:.0f} s, {m.flow.flow_steps} flow steps over {m.steps} steps, the active box "
+          f"{m.flow.active_cells / max(1, m.flow.flow_steps):.0f} cells a flow step of {m.grid.ncells}")
     for t in (0, 1):
         w = ar[(ar.track == t) & ar.lit]
-        late = w[w.time_us > w.time_us.iloc[0] + 0.5 * path.track_time * 1e6]
-        print(f"  track {t + 1} lit: active box {w.box_cells.mean():.0f} cells on average, y from "
-              f"{late.box_y0_um.min():.0f} µm over its second half (track 1 at y = {path.y0 * 1e6:.1f}, "
-              f"track 2 at {y1 * 1e6:.1f} µm)")
-    print(f"  wrote {OUT / 'cycle_stages.csv'}, {OUT / 'cycle_active_region.csv'}")
+        print(f"  track {t + 1} lit: the active box {w.box_cells.mean():.0f} cells on average, y from "
+              f"{w.box_y0_um.min():.0f} to {w.box_y1_um.max():.0f} µm")
+    gone = ar[(ar.time_us > end1) & ~(ar.box_y0_um <= y0)]
+    left = gone.time_us.iloc[0] if len(gone) else float("nan")
+    print(f"  track 1 ended at {end1:.0f} µs; its centre line left the active box at {left:.0f} µs "
+          f"({left - end1:.0f} µs later; track 2 lit from {path.track_start(1) * 1e6:.0f} µs)")
+    print(f"  wrote {OUT / 'cycle_active_region.csv'}")
+
 
 
 PARTS = {
@@ -1051,7 +1069,8 @@ PARTS = {
     "m": ("hard case: solid-like viscosity μs = 10^7.5 Pa s at 5 µm", lambda bw: hard_case_solid_viscosity()),
     "n": ("the pressure solve on a keyhole track", lambda bw: keyhole_pressure()),
     "o": ("powder in the melt: grid ladder, shares, coupled against bare-plate step", lambda bw: powder_track_bench()),
-    "p": ("the build cycle: stage costs of two layers; the active region over two tracks", lambda bw: cycle_bench()),
+    "p": ("the build cycle: stage costs of two layers", lambda bw: cycle_bench()),
+    "q": ("the flow's active region over two tracks", lambda bw: cycle_active_region()),
 }
 
 

@@ -21,6 +21,6 @@ base:
 powder:
   domain: {size_um: [900, 500, 1000], substrate_um: 80}
   pack: {layer_um: 100, seed: 1}
-  roller: {layer_um: 100, speed_m_per_s: 0.1, seed: 2}
+  roller: {layer_um: 100, speed_m_per_s: 0.1, standby_length_um: 600, seed: 2}   # a feed box 2/3 of the bed: a heap ~2 layers high
 powder_layers: 0
 layers: 2
