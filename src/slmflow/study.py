@@ -126,8 +126,10 @@ def load_study(path: str | Path) -> Study:
             tree["powder"] = powder.settings.model_dump(mode="json")
         for k, v in overrides.items():
             _set_dotted(tree, k, v, str(path))
-        if spec.layers is not None and (tree.get("physics") or {}).get("powder"):
-            tree.setdefault("cycle", {}).setdefault("layers", spec.layers)
+        physics, cycle = tree.get("physics"), tree.setdefault("cycle", {})
+        if spec.layers is not None and isinstance(physics, dict) and physics.get("powder") is True \
+                and isinstance(cycle, dict):
+            cycle.setdefault("layers", spec.layers)
         label = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "base"
         scene = validate_scene(tree, f"{path} [{label}]")
         if scene.physics.powder and powder is None:
