@@ -60,18 +60,26 @@ def _cmd_metrics(a):
     print(json.dumps({k: m[k] for k in ("width_um", "depth_um", "length_um", "peak_T_K", "energy_balance_error")}))
 
 
+#: Keys only a melt scene has: a file with none of them is read as a powder scene (stages pack and layer).
+SCENE_ONLY_KEYS = ("laser", "scan", "numerics")
+
+
 def _load_any(path):
-    from .config import read_yaml, validate_scene
+    """A study, a melt scene or a powder scene, by what the file holds."""
+    from .config import read_yaml, validate_powder_scene, validate_scene
     from .study import load_study
     raw = read_yaml(path)
     if isinstance(raw, dict) and "base" in raw:
         return load_study(path)
+    if isinstance(raw, dict) and not any(k in raw for k in SCENE_ONLY_KEYS):
+        return validate_powder_scene(raw, str(path))
     return validate_scene(raw, str(path))
 
 
 def _cmd_validate(a):
     from .materials import load_material
     from .study import Study
+    from .config import PowderScene
     from .cycle import layer_scene
     from .resources import check_melt
     obj = _load_any(a.file)
@@ -80,6 +88,9 @@ def _cmd_validate(a):
             for n in range(obj.layers_of(c)):
                 check_melt(layer_scene(c.scene, n), f"{a.file} [{c.id}, layer {n}]")
         print(f"{a.file}: study {obj.name!r}, {len(obj.cases)} valid cases")
+    elif isinstance(obj, PowderScene):          # what pack and layer read
+        load_material(obj.material)
+        print(f"{a.file}: valid powder scene, DEM box {' × '.join(f'{L:g}' for L in obj.domain.size_um)} µm")
     else:
         load_material(obj.material)             # an unknown material stops every stage: bad input here too
         check_melt(obj, str(a.file))

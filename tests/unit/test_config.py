@@ -211,3 +211,20 @@ def test_out_naming_a_directory_is_refused_before_any_work(tmp_path, small_scene
     r = run_cli("melt", f, "--out", tmp_path)
     assert r.returncode == 2 and "is a directory" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == [f]
+
+
+def test_validate_reads_a_powder_scene_as_pack_does(tmp_path):
+    """A powder-scene file (what pack and layer take) validates; validate used to read it as a melt scene and
+    refuse it (issue 34 §1); a bad one is refused with one line, as pack refuses it."""
+    from ..conftest import run_cli
+    study = yaml.safe_load((ROOT / "config" / "studies" / "demo.yaml").read_text())
+    scene = {**study["powder"], "material": "Ti6Al4V"}
+    f = tmp_path / "powder.yaml"
+    f.write_text(yaml.safe_dump(scene))
+    r = run_cli("validate", f)
+    assert r.returncode == 0 and "valid powder scene" in r.stdout, r.stderr
+    scene["pack"]["layer_um"] = -1
+    f.write_text(yaml.safe_dump(scene))
+    for args in (("validate", f), ("pack", f, "--out", tmp_path / "p.nc")):
+        r = run_cli(*args)
+        assert r.returncode == 2 and "pack.layer_um = -1" in r.stderr and len(r.stderr.strip().splitlines()) == 1
