@@ -22,7 +22,8 @@ EXIT_BROKEN_PIPE = 141
 EPILOG = """\
 exit codes: 0 success; 2 bad input (config, material, study or checkpoint file), reported in one line;
 3 numerical blow-up (the message names step and field; the last good restart point <out>.restart.nc
-stays); 130 interrupted (run the same command again to resume from <out>.restart.nc); 141 the reader of
+stays); 130 interrupted (melt: run the same command again to resume from <out>.restart.nc; the other
+stages start over); 141 the reader of
 the output went away (as `slmflow cases study | head`), the exit status of a tool killed by SIGPIPE.
 
 examples:
@@ -305,7 +306,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"slmflow: numerical failure: {exc}; earlier checkpoints (and a melt run's restart point) are kept", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print("slmflow: interrupted; run the same command again to resume from the restart point", file=sys.stderr)
+        if args.cmd == "melt":
+            print("slmflow: interrupted; run the same command again to resume from the restart point", file=sys.stderr)
+        else:                                   # pack and layer keep no restart point (yet): say so
+            print(f"slmflow: interrupted; {args.cmd} wrote nothing and keeps no restart point: the same command "
+                  f"starts over", file=sys.stderr)
         return 130
     except BrokenPipeError:
         # the reader of stdout went away (`slmflow cases study | head`): not an error of ours; stdout is
