@@ -186,6 +186,9 @@ class Numerics(_Section):
     checkpoint_every_us: float = Field(..., gt=0, description="interval between stored snapshots and restart points [µs]")
     diagnostics_every_us: float | None = Field(None, gt=0, description="interval of the diagnostics time series [µs]; null = checkpoint_every_us/10")
     threads: int = Field(0, ge=0, description="Numba threads; 0 = all cores")
+    restart_every_min: float | None = Field(5.0, gt=0, description="wall-clock minutes between restart points "
+                                            "besides those at the checkpoints, so that a run killed by a "
+                                            "scheduler's time limit loses at most this; null = at the checkpoints only")
     dt_max_us: float | None = Field(None, gt=0, description="largest time step requested [µs]; the controller cuts it to the "
                                     "smallest stable limit of the active terms × cfl; null = the limits alone")
 

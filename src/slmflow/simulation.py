@@ -9,6 +9,7 @@ own stable steps; the last step before a stop is shortened to land on it exactly
 from __future__ import annotations
 
 import math
+import time as wallclock
 from dataclasses import dataclass
 from typing import Callable, Protocol
 
@@ -37,10 +38,13 @@ def stop_times(t_end: float, every: float) -> list[float]:
 @dataclass
 class Callbacks:
     """What a stage does at the stops: ``sample`` at the diagnostics times, ``checkpoint(final)`` at the
-    checkpoint times (final = the end time), after the sample of the same time."""
+    checkpoint times (final = the end time), after the sample of the same time; ``restart`` between them,
+    after a step, when ``restart_every_s`` of wall time has passed since the last checkpoint or restart."""
 
     sample: Callable[[], None]
     checkpoint: Callable[[bool], None]
+    restart: Callable[[], None] | None = None
+    restart_every_s: float | None = None
 
 
 def run(model: SteppedModel, t_end: float, sample_every: float, checkpoint_every: float, callbacks: Callbacks, *,
@@ -54,6 +58,8 @@ def run(model: SteppedModel, t_end: float, sample_every: float, checkpoint_every
     bar = tqdm(total=round(t_end / US, 3), initial=round(model.time / US, 3), unit="µs", disable=not show, desc=label,
                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} µs [{elapsed}<{remaining}]")
     written = 0
+    every = callbacks.restart_every_s if callbacks.restart is not None else None
+    last = wallclock.monotonic()
     try:
         for stop in sorted(ck_set | dg):
             if stop <= model.time * (1 + LANDING_SLACK):
@@ -65,11 +71,15 @@ def run(model: SteppedModel, t_end: float, sample_every: float, checkpoint_every
                     model.time = stop
                 else:
                     model.step(dt)
+                    if every is not None and wallclock.monotonic() - last >= every:
+                        callbacks.restart()
+                        last = wallclock.monotonic()
             bar.update(round(model.time / US, 3) - bar.n)
             if stop in dg:
                 callbacks.sample()
             if stop in ck_set:
                 callbacks.checkpoint(stop >= t_end)
+                last = wallclock.monotonic()
                 written += stop < t_end
                 if halt_after is not None and written >= halt_after and stop < t_end:
                     raise KeyboardInterrupt(f"halted after {written} restart points (test hook)")

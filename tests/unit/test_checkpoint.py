@@ -1,5 +1,7 @@
 """Checkpoints: exact round trip, CF attributes, atomic write, clear errors on foreign/cut files."""
 
+import os
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -69,3 +71,41 @@ def test_outputs_take_the_users_umask(tmp_path, umask):
     finally:
         os.umask(old)
     assert out.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_wall_clock_restart_point_resumes_to_the_bit(tmp_path, small_scene_dict, caplog):
+    """A run with one checkpoint at its end still leaves restart points by wall-clock time: killed (SIGKILL)
+    once one exists, it resumes from it and ends equal to an uninterrupted run."""
+    import signal
+    import subprocess
+    import time
+
+    import yaml
+
+    from ..conftest import BIN
+    small_scene_dict["numerics"].update({"t_end_us": 200, "checkpoint_every_us": 200, "restart_every_min": 1e-4})
+    scene = tmp_path / "s.yaml"
+    scene.write_text(yaml.safe_dump(small_scene_dict))
+    out = tmp_path / "melt.nc"
+    proc = subprocess.Popen([str(BIN / "slmflow"), "melt", scene, "--out", out, "--no-progress"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    restart = tmp_path / "melt.restart.nc"
+    t0 = time.monotonic()
+    while not restart.exists() and proc.poll() is None and time.monotonic() - t0 < 300:
+        time.sleep(0.01)
+    time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert restart.exists() and not out.exists(), "killed between two wall-clock restart points"
+    ds = read_checkpoint(restart, "melt")
+    t_restart = float(ds.attrs["simulated_time_s"])
+    assert 0 < t_restart < 200e-6
+    sc = validate_scene(small_scene_dict)
+    with caplog.at_level("INFO", logger="slmflow.melt"):
+        run_melt(sc, out, progress=False)
+    assert f"at t = {t_restart * 1e6:.3f} µs" in caplog.text, "it resumed from the wall-clock restart point"
+    ref = run_melt(sc, tmp_path / "ref.nc", progress=False)
+    with xr.open_dataset(out) as a, xr.open_dataset(ref) as b:
+        for name in ("state_T", "state_h", "alpha1", "T", "pool_width", "absorbed_energy"):
+            assert np.array_equal(a[name].values, b[name].values), name
+        assert a.attrs["steps"] == b.attrs["steps"]

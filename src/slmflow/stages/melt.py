@@ -134,7 +134,12 @@ def run_melt(scene: Scene, out: str | Path, start: str | Path | None = None, *, 
             f"pool L×W×D = {d['pool_length'][-1] * 1e6:.0f}×{d['pool_width'][-1] * 1e6:.0f}×{d['pool_depth'][-1] * 1e6:.0f} µm, "
             f"energy balance {d['balance_error'][-1]:.1e}")
 
-    simulation.run(model, t_end, dt_dg, dt_ck, simulation.Callbacks(rec.sample, checkpoint),
+    def restart() -> None:
+        rec.write_restart(rec.wall_before + wallclock.perf_counter() - t_wall)
+        log.debug("restart point at t = %.3f µs (wall clock)", model.time / US)
+
+    every = None if num.restart_every_min is None else num.restart_every_min * 60.0
+    simulation.run(model, t_end, dt_dg, dt_ck, simulation.Callbacks(rec.sample, checkpoint, restart, every),
                    label=f"melt {out.parent.name}/{out.name}", show=show, halt_after=halt_after)
 
     # write
