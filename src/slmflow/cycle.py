@@ -83,15 +83,15 @@ def part_top(alpha: np.ndarray, dx: float, scene: Scene) -> float:
 
 
 def part_stand_ins(p, alpha: np.ndarray, dx: float) -> np.ndarray:
-    """Mask of the particles of a bed that stand in for the part below (the replace stage's fixed grid-size
-    spheres): the fixed ones whose centre lies in a cell of the part (α1 ≥ ½). The part itself is metal in the
-    next melt, so they are left out; fixed powder fused to the part's side keeps its centre outside it and
-    stays powder."""
+    """Mask of the particles of a bed that stand in for the part below (the replace stage's fixed spheres of
+    diameter Δx at part cell centres): fixed, of radius Δx/2, their centre in a cell of the part (α1 ≥ ½).
+    The part itself is metal in the next melt, so they are left out; powder fused to the part (fixed, of
+    its own size) stays powder."""
     from .diagnostics import METAL_THRESHOLD
     nz, ny, nx = alpha.shape
     idx = np.floor(p.pos / dx).astype(np.int64)
     inside = np.all((idx >= 0) & (idx < np.array([nx, ny, nz])), axis=1)
     out = np.zeros(p.n, bool)
-    k = np.where(inside & p.fixed)[0]
+    k = np.where(inside & p.fixed & np.isclose(p.rad, 0.5 * dx, rtol=1e-9, atol=0.0))[0]
     out[k] = alpha[idx[k, 2], idx[k, 1], idx[k, 0]] >= METAL_THRESHOLD
     return out

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from .diagnostics import METAL_THRESHOLD as SOLID_FRACTION    # metal of the part at α1 ≥ ½, open gas at α1 + φ_p < ½
 
@@ -37,16 +38,10 @@ def grid_particles(mask: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]
     return pos, np.full(k.size, 0.5 * dx)
 
 
-def fused_to_part(pos: np.ndarray, rad: np.ndarray, part_pos: np.ndarray, part_rad: np.ndarray) -> np.ndarray:
-    """Mask of the particles (pos, rad) that overlap any of the part's stand-ins (part_pos, part_rad)."""
-    from scipy.spatial import cKDTree
-    fused = np.zeros(rad.size, bool)
-    if rad.size == 0 or part_rad.size == 0:
-        return fused
-    tree = cKDTree(part_pos)
-    reach = rad + part_rad.max()
-    for i, near in enumerate(tree.query_ball_point(pos, reach)):
-        if near:
-            d = np.linalg.norm(part_pos[near] - pos[i], axis=1)
-            fused[i] = bool(np.any(d < rad[i] + part_rad[near]))
-    return fused
+def fused_to_part(pos: np.ndarray, rad: np.ndarray, part_pos: np.ndarray, part_radius: float) -> np.ndarray:
+    """Mask of the particles (pos, rad) that overlap any of the part's stand-ins (centres part_pos, all of
+    radius part_radius, as grid_particles makes them)."""
+    if rad.size == 0 or part_pos.shape[0] == 0:
+        return np.zeros(rad.size, bool)
+    d, _ = cKDTree(part_pos).query(pos)
+    return d < rad + part_radius

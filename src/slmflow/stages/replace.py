@@ -58,7 +58,7 @@ def run_replace(cleanup_nc: str | Path, out: str | Path) -> dict:
     if pos.shape[0] == 0 and powder.n == 0:      # a conduction track on a bare plate: the next layer lands on the plate
         log.info("no part above the plate and no powder: the bed is empty")
     pos[:, 2] -= shift
-    fused = fused_to_part(powder.pos, powder.rad, pos, rad) & ~powder.fixed
+    fused = fused_to_part(powder.pos, powder.rad, pos, 0.5 * dx) & ~powder.fixed
     powder.fixed[fused] = True
     start = int(powder.pid.max()) + 1 if powder.n else 0
     track = Particles.create(pos, rad, powder.density, pid=start + np.arange(rad.size), fixed=np.ones(rad.size, bool))
