@@ -1053,6 +1053,62 @@ def cycle_active_region() -> None:
 
 
 
+THREAD_PROBE = """
+import sys, time
+import numba
+from slmflow.config import validate_scene
+from slmflow.melt_model import MeltModel
+numba.set_num_threads(int(sys.argv[1]))
+d = {"material": "Ti6Al4V", "domain": {"size_um": [720, 400, 220], "cell_um": 4, "substrate_um": 100},
+     "laser": {"power_W": 200, "radius_um": 70, "speed_m_per_s": 0.6, "absorptivity": 0.4},
+     "scan": {"start_um": [100, 200], "length_um": 500}, "numerics": {"t_end_us": 100, "checkpoint_every_us": 100}}
+m = MeltModel(validate_scene(d))
+for _ in range(5):
+    m.step(m.stable_dt())
+t = time.perf_counter()
+for _ in range(100):
+    m.step(m.stable_dt())
+print(time.perf_counter() - t)
+"""
+
+
+def threads_busy_machine() -> None:
+    """(r): module docstring."""
+    import subprocess
+
+    import numba
+    import pandas as pd
+    n = numba.config.NUMBA_NUM_THREADS
+    rows = []
+
+    def probe(threads, policy):
+        env = dict(os.environ)
+        env.pop("GOMP_SPINCOUNT", None)
+        env.pop("OMP_WAIT_POLICY", None)
+        if policy == "active":
+            env["OMP_WAIT_POLICY"] = "active"
+        out = subprocess.run([sys.executable, "-c", THREAD_PROBE, str(threads)], capture_output=True, text=True,
+                             env=env, check=True)
+        return float(out.stdout.split()[-1])
+
+    for load in (False, True):
+        hogs = [subprocess.Popen([sys.executable, "-c", "import time\nt = time.time()\nwhile time.time() - t < 300: pass"])
+                for _ in range(n if load else 0)]
+        try:
+            for threads, policy in ((1, "passive"), (n, "passive"), (n, "active")):
+                rows.append({"load": f"{n} busy processes" if load else "idle", "threads": threads,
+                             "wait_policy": policy, "s_per_100_steps": probe(threads, policy)})
+                r = rows[-1]
+                print(f"  {r['load']:>17s}: {threads} thread(s), {policy:7s} wait: {r['s_per_100_steps']:.2f} s")
+        finally:
+            for h in hogs:
+                h.kill()
+                h.wait()
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(OUT / "threads.csv", index=False, float_format="%.6g")
+    print(f"  wrote {OUT / 'threads.csv'}")
+
+
 PARTS = {
     "b": ("thermal step on the paper's 180×100×55 grid", lambda bw: thermal_step_speed()),
     "c": ("DEM speed", lambda bw: dem_speed()),
@@ -1071,6 +1127,7 @@ PARTS = {
     "o": ("powder in the melt: grid ladder, shares, coupled against bare-plate step", lambda bw: powder_track_bench()),
     "p": ("the build cycle: stage costs of two layers", lambda bw: cycle_bench()),
     "q": ("the flow's active region over two tracks", lambda bw: cycle_active_region()),
+    "r": ("threads on an idle and on a busy machine", lambda bw: threads_busy_machine()),
 }
 
 

@@ -14,6 +14,16 @@ __version__ = "0.1.0"
 if "NUMBA_THREADING_LAYER" not in _os.environ and "NUMBA_THREADING_LAYER_PRIORITY" not in _os.environ:
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
+# OpenMP workers wait passively (sleep at once) after a parallel region instead of spinning for a while. On
+# a machine that has other work, a spinning worker holds a core that the lagging worker of the same region
+# needs: on 2 cores beside two busy processes, 100 thermal steps on 180×100×55 took 2.25 s on 2 threads
+# against 1.78 s on one (passive: 1.24 s), and 637 flow steps 475 s against 78 s on one (passive: 54 s).
+# Idle, passive costs 0 % on the thermal steps and 0–8 % on the flow steps (bench r; docs/record.md). Must
+# be set before the OpenMP runtime starts (Numba loads it at the first parallel launch); a value the user
+# set for OMP_WAIT_POLICY or GOMP_SPINCOUNT wins.
+if "OMP_WAIT_POLICY" not in _os.environ and "GOMP_SPINCOUNT" not in _os.environ:
+    _os.environ["OMP_WAIT_POLICY"] = "passive"
+
 #: Environment variable that sets the BLAS thread count (default 1).
 BLAS_THREADS_ENV = "SLMFLOW_BLAS_THREADS"
 
