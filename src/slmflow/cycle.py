@@ -82,6 +82,11 @@ def part_top(alpha: np.ndarray, dx: float, scene: Scene) -> float:
     return float(alpha[:, j0:max(j1, j0 + 1), i0:max(i1, i0 + 1)].sum(axis=0).mean()) * dx
 
 
+#: Relative round-off allowed when a particle's radius is compared with Δx/2 (radii go through netCDF as
+#: float64 unchanged; this only absorbs the arithmetic of Δx/2 itself).
+RADIUS_RTOL = 1e-9
+
+
 def part_stand_ins(p, alpha: np.ndarray, dx: float) -> np.ndarray:
     """Mask of the particles of a bed that stand in for the part below (the replace stage's fixed spheres of
     diameter Δx at part cell centres): fixed, of radius Δx/2, their centre in a cell of the part (α1 ≥ ½).
@@ -92,6 +97,6 @@ def part_stand_ins(p, alpha: np.ndarray, dx: float) -> np.ndarray:
     idx = np.floor(p.pos / dx).astype(np.int64)
     inside = np.all((idx >= 0) & (idx < np.array([nx, ny, nz])), axis=1)
     out = np.zeros(p.n, bool)
-    k = np.where(inside & p.fixed & np.isclose(p.rad, 0.5 * dx, rtol=1e-9, atol=0.0))[0]
+    k = np.where(inside & p.fixed & np.isclose(p.rad, 0.5 * dx, rtol=RADIUS_RTOL, atol=0.0))[0]
     out[k] = alpha[idx[k, 2], idx[k, 1], idx[k, 0]] >= METAL_THRESHOLD
     return out

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .config import UM, Scene
+from .config import UM, US, Scene
 from .grid import Grid
 from .materials import Material, gamma2
 
@@ -59,7 +59,7 @@ class ScanPath:
     def from_scene(cls, scene: Scene) -> "ScanPath":
         s = scene.scan
         return cls(s.start_um[0] * UM, s.start_um[1] * UM, s.length_um * UM, s.hatch(scene.laser.radius_um) * UM,
-                   s.tracks, scene.laser.speed_m_per_s, s.pattern == "bidirectional", s.dwell_us * 1e-6,
+                   s.tracks, scene.laser.speed_m_per_s, s.pattern == "bidirectional", s.dwell_us * US,
                    math.radians(s.angle_deg))
 
     @property

@@ -20,6 +20,9 @@ from ..errors import InputError
 from ..grid import Grid
 from .checkpoint import read_checkpoint
 
+#: Relative round-off allowed between the part's cell size (from its coordinates) and the scene's.
+CELL_RTOL = 1e-9
+
 
 def read_part(path: str | Path, scene: Scene, grid: Grid) -> tuple[np.ndarray, np.ndarray | None, dict]:
     """(α1, T or None, attributes to record) of the part in `path` placed in `grid` (module docstring);
@@ -28,7 +31,7 @@ def read_part(path: str | Path, scene: Scene, grid: Grid) -> tuple[np.ndarray, n
     prev = json.loads(ds.attrs["config_json"])
     nz, ny, nx = ds["alpha1"].shape
     dx = float(ds["x"].values[1] - ds["x"].values[0]) if nx > 1 else grid.dx
-    if not math.isclose(dx, grid.dx, rel_tol=1e-9) or (ny, nx) != (grid.ny, grid.nx) or nz > grid.nz:
+    if not math.isclose(dx, grid.dx, rel_tol=CELL_RTOL) or (ny, nx) != (grid.ny, grid.nx) or nz > grid.nz:
         raise InputError(f"{path}: part grid (z, y, x) = {(nz, ny, nx)} of {dx:g} m cells; the scene's grid is "
                          f"{grid.shape} of {grid.dx:g} m (same x-y cells, at most as many z cells)")
     for key, here in (("material", scene.material), ("domain.substrate_um", scene.domain.substrate_um)):
