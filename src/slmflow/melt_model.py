@@ -66,7 +66,7 @@ class MeltModel:
         # the surface the pool is measured from (and the laser's "top of the bed"): the plate's top, or for a
         # later layer of the build cycle the top of the part below (cycle.part_top)
         self.bed_top = scene.domain.substrate_um * UM if bed_top is None else bed_top
-        alpha = metal_fraction_plate(self.grid, scene.domain.substrate_um * UM) if alpha is None else alpha
+        alpha = metal_fraction_plate(self.grid, scene.domain.substrate_um * UM) if alpha is None else alpha.copy()
         T = np.full(self.grid.shape, scene.environment.initial_K) if T is None else T.copy()
         self.powder = self._powder(particles, alpha)
         if self.powder is None:

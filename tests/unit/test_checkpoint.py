@@ -109,3 +109,38 @@ def test_wall_clock_restart_point_resumes_to_the_bit(tmp_path, small_scene_dict,
         for name in ("state_T", "state_h", "alpha1", "T", "pool_width", "absorbed_energy"):
             assert np.array_equal(a[name].values, b[name].values), name
         assert a.attrs["steps"] == b.attrs["steps"]
+
+
+@pytest.mark.parametrize("flow", [False, True])
+def test_state_table_resumes_at_any_step(small_scene_dict, flow):
+    """Restored from its state table after any step (not only at a checkpoint time: the wall-clock restart
+    points fall between them), a model takes the same next step to the bit as the one it was saved from.
+    The bed's top cells hold fractional metal (0 < α' < 1), where the conduction kernel's k and k(T)
+    recomputed from T differ in the last bits: the state keeps k."""
+    from slmflow.io.melt_checkpoint import restore_state, state_arrays, state_attrs
+    from slmflow.melt_model import MeltModel
+
+    small_scene_dict["laser"]["power_W"] = 150
+    small_scene_dict["physics"]["flow"] = flow
+    sc = validate_scene(small_scene_dict)
+    m = MeltModel(sc)
+    alpha = m.alpha.copy()
+    top = int(sc.domain.substrate_um / sc.domain.cell_um)
+    alpha[top - 1] = np.random.default_rng(3).uniform(0.2, 0.9, alpha[top - 1].shape)
+    m = MeltModel(sc, alpha=alpha)
+    steps, resumed = 0, 0
+    while m.time < 120e-6:
+        arrays = {k: (dims, np.array(v, copy=True)) for k, (dims, v, _) in state_arrays(m).items()}
+        ds = xr.Dataset(arrays, attrs=dict(state_attrs(m), simulated_time_s=m.time, steps=m.steps))
+        twin = MeltModel(sc, material=m.material, tables=m.tables, alpha=alpha)
+        restore_state(twin, ds)
+        dt = m.stable_dt()
+        assert twin.stable_dt() == dt
+        m.step(dt)
+        twin.step(dt)
+        steps += 1
+        assert np.array_equal(m.T, twin.T) and np.array_equal(m.enthalpy, twin.enthalpy), f"step {steps}"
+        if flow and m.flow.flow_steps:
+            resumed += 1
+            assert np.array_equal(m.alpha, twin.alpha) and np.array_equal(m.flow.state.U[2], twin.flow.state.U[2])
+    assert steps > 100 and (resumed > 20 or not flow)

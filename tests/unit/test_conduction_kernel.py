@@ -74,3 +74,4 @@ def test_in_place_kernel_matches_reference(blocks, kind):
     np.testing.assert_allclose(h1, h_ref, rtol=RTOL)
     np.testing.assert_allclose(T1, T_ref, rtol=RTOL)
     np.testing.assert_allclose(k1, k_ref, rtol=RTOL)
+

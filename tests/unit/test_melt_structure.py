@@ -57,7 +57,7 @@ def test_state_table_covers_the_restart_state(small_scene_dict):
     small_scene_dict["physics"]["flow"] = True
     m = MeltModel(validate_scene(small_scene_dict))
     names = {f.name for f in STATE_FIELDS if f.when(m)}
-    assert names == {"alpha1", "state_T", "state_h", "state_u", "state_v", "state_w", "state_p"}
+    assert names == {"alpha1", "state_T", "state_h", "state_k", "state_u", "state_v", "state_w", "state_p"}
     assert {"flow_steps", "flow_sweeps", "absorbed_J", "dt_rate_per_s"} <= {a.name for a in STATE_ATTRS}
     assert {f.name for f in SNAPSHOT_FIELDS} == {"T", "alpha1_snap", "particle_fraction_snap",
                                                   "particle_state_snap"}

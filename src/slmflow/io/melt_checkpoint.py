@@ -71,6 +71,9 @@ class StateField:
     get: Callable[[Any], np.ndarray]
     put: Callable[[Any, np.ndarray], None]
     when: Callable[[Any], bool] = always
+    #: restored after the operators have recomputed what they derive from the other fields (it overrides
+    #: one of those: a lagged coefficient the run carried from its previous step)
+    last: bool = False
 
 
 def _into(get: Callable[[Any], np.ndarray]) -> Callable[[Any, np.ndarray], None]:
@@ -80,8 +83,8 @@ def _into(get: Callable[[Any], np.ndarray]) -> Callable[[Any, np.ndarray], None]
     return put
 
 
-def _field(name, dims, units, long_name, get, when=always) -> StateField:
-    return StateField(name, dims, units, long_name, get, _into(get), when)
+def _field(name, dims, units, long_name, get, when=always, last=False) -> StateField:
+    return StateField(name, dims, units, long_name, get, _into(get), when, last)
 
 
 PARTICLE = ("particle",)
@@ -99,6 +102,10 @@ STATE_FIELDS: tuple[StateField, ...] = (
            "so far (> 0 and still powder: partially melted)", lambda m: m.powder.solidus_fraction_peak, has_powder),
     _field("state_T", CELLS, "K", "temperature at simulated_time_s (restart state)", lambda m: m.T),
     _field("state_h", CELLS, "J m-3", "volumetric enthalpy at simulated_time_s (restart state)", lambda m: m.enthalpy),
+    # The conduction kernel updates k from its own bracket arithmetic (fast-math) as it writes T; k(T)
+    # recomputed on resume differs from it in the last bits where 0 < α' < 1, so k is kept, not derived.
+    _field("state_k", CELLS, "W m-1 K-1", "cell conductivity the next conduction step uses (restart state)",
+           lambda m: m.conduction.k, last=True),
     _field("state_w", ("z_face", "y", "x"), "m s-1", "vertical velocity w on the z faces (restart state)",
            lambda m: m.flow.state.U[0], has_flow),
     _field("state_v", ("z", "y_face", "x"), "m s-1", "velocity v on the y faces (restart state)",
@@ -178,7 +185,7 @@ def restore_state(m, ds: xr.Dataset) -> None:
     """Put the state table's fields and scalars of checkpoint ds back into model m, then let the operators
     recompute what they derive from them (and the conduction its stored stability rate)."""
     for f in STATE_FIELDS:
-        if f.when(m):
+        if f.when(m) and not f.last:
             f.put(m, ds[f.name].values)
     for a in STATE_ATTRS:
         if a.when(m):
@@ -188,6 +195,9 @@ def restore_state(m, ds: xr.Dataset) -> None:
     m.state.steps = int(ds.attrs["steps"])
     m.state_changed()
     m.conduction.prepare(m.T, float(ds.attrs["dt_rate_per_s"]))
+    for f in STATE_FIELDS:
+        if f.when(m) and f.last:
+            f.put(m, ds[f.name].values)
 
 
 def restart_path(out: Path) -> Path:
