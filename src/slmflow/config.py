@@ -141,8 +141,11 @@ class Physics(_Section):
     convection: bool = Field(True, description="convective heat loss at the metal surface (Eq. 11)")
     powder: bool = Field(False, description="powder particles in the melt: the bed of a pack/layer checkpoint (slmflow melt "
                          "--powder, or the study's bed) as the fictitious domain of the resolved CFD–DEM (paper §2.2–2.3): "
-                         "heated through, melted into the melt (powder.melting); with flow, obstacles to the melt. The "
-                         "particles stay at rest in this version (no fluid force on them, no DEM in the melt)")
+                         "heated through, melted into the melt (powder.melting); with flow, obstacles to the melt")
+    particle_motion: bool = Field(False, description="powder particles moved by the melt: the fluid force of Eq. 5 on each "
+                                  "particle drives the DEM (contacts, gravity), sub-cycled in each flow step; moved particles "
+                                  "are re-voxelised and carry their heat (coupling/motion.py). Cold particles at rest sleep. "
+                                  "Off: the particles rest where the bed put them. Used only with powder and flow")
 
 
 class Flow(_Section):

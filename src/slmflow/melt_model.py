@@ -17,8 +17,11 @@ from .flow.melt_flow import MeltFlow
 from .grid import Grid, metal_fraction_plate
 from .laser import LaserSource
 from .materials import Material, PropertyTables, build_tables, load_material
+from .coupling.motion import ParticleMotion
+from .dem.bed import contact_law
+from .dem.walls import plane
 from .operators import (ConductionOperator, EscapedMetalOperator, FlowOperator, LaserOperator, MeltState, Operator,
-                        PowderMeltingOperator, SurfaceLossOperator, Tally)
+                        ParticleMotionOperator, PowderMeltingOperator, SurfaceLossOperator, Tally)
 from .surface_losses import SurfaceLosses
 from .thermal import Conduction
 
@@ -33,17 +36,23 @@ class MeltModel:
 
     1. ``particles`` (physics.powder): powder particles that meet the melting criterion at Tⁿ become melt,
        their solid fraction φ_p turned into α1 at unchanged α' and enthalpy [§2.3 (2), (3)]
-       (coupling/resolved.py); — the fluid force (Eq. 5), DEM motion (Eq. 1) [§2.3 (7)] and the IB
-       velocity correction [§2.3 (8)] are not built in this version: the particles stay at rest
+       (coupling/resolved.py)
     2. ``laser``: source S1 at tⁿ from Tⁿ (Eq. 12–13) into the enthalpy [§2.3 (4)]
     3. ``surface_losses``: convection, radiation, evaporation at Tⁿ (Eq. 11), the ones switched on [§2.3 (4)]
     4. ``conduction``: conduction with latent heat, explicit, hⁿ → hⁿ⁺¹, Tⁿ⁺¹ = T(hⁿ⁺¹) (Eq. 11) [§2.3 (4)]
     5. ``flow`` (physics.flow): Navier–Stokes on the active region with the active surface terms, VOF
        advection of α1 and advection of the enthalpy and the momentum with the same fluxes (Eq. 6, 8, 10,
        11; flow/melt_flow.py, order in flow/solver.py) [§2.3 (5), (6), (8b); one projection, no PISO
-       loop (9)]; no flow step runs while nothing is molten
+       loop (9)]; no flow step runs while nothing is molten. With moving particles
+       (physics.particle_motion) the awake ones' rigid velocity is the penalization's target (the IB
+       velocity correction, implicit in the projection: coupling/penalization.py) [§2.3 (8)], and the
+       step records the fluid force of Eq. 5 on each particle (coupling/fluid_force.py) [§2.3 (7)]
     6. ``escaped_metal`` (flow.lid = absorbing or flow.vaporize_above_K): metal in the top layer of cells
        leaves the domain (flow/lid.py), metal above the vapour limit leaves as vapour (flow/vapour.py)
+    7. ``particle_motion`` (physics.particle_motion): the DEM moves the awake particles over the step under
+       that force, contacts and gravity, sub-cycled at its own Δt (Eq. 1–4); moved particles are
+       re-voxelised with their heat, particles that left the grid are ejected (coupling/motion.py)
+       [§2.3 (7), (9), (10)]
 
     then every operator syncs what it derives from the state (α' = α1 + φ_p, then the conductivities and
     interface cells follow a moved α', the flow's active box the new melt). The energy equation, the laser
@@ -103,11 +112,27 @@ class MeltModel:
         if self.losses.names:
             ops.append(SurfaceLossOperator(self.losses))
         ops.append(ConductionOperator(self.conduction))
+        self.motion = self._motion()
         if self.flow is not None:
-            ops.append(FlowOperator(self.flow, powder=self.powder is not None))
+            ops.append(FlowOperator(self.flow, powder=self.powder is not None, motion=self.motion))
             if self.flow.absorbing_lid or self.flow.vaporize_above_K is not None:
                 ops.append(EscapedMetalOperator(self.flow))
+        if self.motion is not None:
+            ops.append(ParticleMotionOperator(self.motion, self.tables))
         return ops
+
+    def _motion(self) -> ParticleMotion | None:
+        """The moving powder (physics.particle_motion, with powder and flow): the DEM of the bed's contact
+        law against the plate's top plane."""
+        ph = self.scene.physics
+        if not (ph.particle_motion and self.powder is not None and self.flow is not None):
+            return None
+        settings = self.scene.powder or PowderSettings()
+        law = contact_law(settings, self.material)
+        top = self.scene.domain.substrate_um * UM
+        planes = np.array([plane((0.0, 0.0, top), (0.0, 0.0, 1.0))])
+        return ParticleMotion(self.powder, law, planes, settings.contact.time_step_fraction,
+                              self.flow.T_threshold, self.scene.flow.gravity_m_per_s2, self.tables)
 
     def insert_after(self, name: str, op: Operator) -> None:
         """Put `op` right after the operator called `name` (verification cases: Dirichlet cells)."""

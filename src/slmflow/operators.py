@@ -24,9 +24,12 @@ from typing import Protocol
 
 import numpy as np
 
+from .coupling.motion import ParticleMotion
 from .coupling.resolved import PowderInGrid
 from .errors import NumericalError
+from .flow.energy_advection import temperature_of
 from .flow.melt_flow import MeltFlow
+from .materials import PropertyTables
 from .laser import LaserSource
 from .surface_losses import SurfaceLosses
 from .thermal import Conduction
@@ -180,9 +183,10 @@ class FlowOperator:
 
     name = "flow"
 
-    def __init__(self, flow: MeltFlow, powder: bool = False):
+    def __init__(self, flow: MeltFlow, powder: bool = False, motion: ParticleMotion | None = None):
         self.flow = flow
-        self.powder = powder           # resting particles: obstacles to the flow, metal to the energy
+        self.powder = powder           # particles: obstacles to the flow, metal to the energy
+        self.motion = motion           # moving particles: the penalization's target, the fluid force recorded
         self.terms = tuple(flow.term_names)
 
     def limits(self) -> dict[str, float]:
@@ -193,13 +197,50 @@ class FlowOperator:
             # the box comes from the state at the start of the step (sync); where nothing was molten then,
             # melt that this step's heating made flows at once
             self.flow.find_box(s.alpha, s.T)
+        target = self.motion.prepare(s.T, self.flow.box) if self.motion is not None else None
         if self.flow.box is None:
+            if self.motion is not None:
+                self.motion.end(False)
             return
-        s.tally.dissipated += self.flow.step(s.alpha, s.T, s.enthalpy, dt, s.particle_fraction if self.powder else None)
+        s.tally.dissipated += self.flow.step(s.alpha, s.T, s.enthalpy, dt, s.particle_fraction if self.powder else None,
+                                             motion=self.motion, target=target)
         s.metal_moved = True
 
     def sync(self, s: MeltState) -> None:
         self.flow.find_box(s.alpha, s.T)
+
+
+class ParticleMotionOperator:
+    """After the flow step: the awake particles move under the fluid force it recorded, contacts and gravity
+    (DEM sub-steps), and those that moved far enough are re-voxelised with their heat (coupling/motion.py;
+    paper §2.3 steps 7–9); then α' and T(h, α') follow. A particle whose sphere leaves the melt grid is
+    ejected: its metal and enthalpy on the grid leave with it (booked in the tally)."""
+
+    name = "particle_motion"
+    terms = ("particle_motion",)
+
+    def __init__(self, motion: ParticleMotion, tables: PropertyTables):
+        self.motion = motion
+        self.tables = tables
+
+    def limits(self) -> dict[str, float]:
+        return {}
+
+    def apply(self, s: MeltState, dt: float) -> None:
+        moved = self.motion.advance(dt, s.T, s.enthalpy)
+        V, E = self.motion.eject_outside(s.T, s.enthalpy, s.time + dt)
+        if V:
+            s.tally.ejected_volume += V * s.cell_volume
+            s.tally.ejected += E * s.cell_volume
+        if moved or V:
+            np.minimum(s.alpha + s.particle_fraction, 1.0, out=s.metal)
+            tb = self.tables
+            T_old = s.T.copy()
+            temperature_of(s.enthalpy, s.metal, T_old, tb.h1, tb.rho_c2, tb.T0, tb.dT, s.T)
+            s.metal_moved = True
+
+    def sync(self, s: MeltState) -> None:
+        pass
 
 
 class EscapedMetalOperator:

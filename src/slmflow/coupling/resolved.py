@@ -46,8 +46,9 @@ VOXEL_SUBSAMPLES = 8
 PHI_ROUNDOFF = 1e-12
 
 #: Particle states (the ``particle_state`` variable of melt.nc).
-POWDER, MELTED, OUTSIDE = 0, 1, 2
-STATE_NAMES = {POWDER: "powder", MELTED: "melted", OUTSIDE: "outside the melt grid"}
+POWDER, MELTED, OUTSIDE, EJECTED = 0, 1, 2, 3
+STATE_NAMES = {POWDER: "powder", MELTED: "melted", OUTSIDE: "outside the melt grid",
+               EJECTED: "ejected: moved out of the melt grid"}
 
 
 @njit(cache=True, inline="always")

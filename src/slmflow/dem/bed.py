@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..config import UM, US, PowderScene
+from ..config import UM, US, PowderScene, PowderSettings
 from ..errors import InputError
 from ..materials import Material
 from .contact import ContactLaw
@@ -19,7 +19,8 @@ from .psd import sample_diameters
 NOMINAL_PACKING = 0.55
 
 
-def contact_law(scene: PowderScene, mat: Material) -> ContactLaw:
+def contact_law(scene: PowderSettings, mat: Material) -> ContactLaw:
+    """The Hertz–Mindlin law of a powder's contact settings (a PowderScene, or a melt scene's powder section)."""
     c = scene.contact
     E = c.young_modulus_Pa if c.young_modulus_Pa is not None else mat.spec.young_modulus_Pa
     nu = mat.spec.poisson_ratio

@@ -183,6 +183,23 @@ def kick(vel, omg, F, T, mass, inertia, fixed, h):
 
 
 @njit(cache=True)
+def kick_drag(vel, omg, F, T, mass, inertia, fixed, h, C, Cr, v_ref, w_ref):
+    """The half kick with an implicit linear drag C (v_ref − v) [N] and Cr (ω_ref − ω) [N m] on top of F, T:
+    v ← (v + h (F + C v_ref)/m) / (1 + h C/m), likewise ω (a stiff drag, h C/m ≫ 1, relaxes v to v_ref
+    instead of overshooting it)."""
+    for i in range(vel.shape[0]):
+        if fixed[i]:
+            continue
+        a = h / mass[i]
+        b = h / inertia[i]
+        da = 1.0 + a * C[i]
+        db = 1.0 + b * Cr[i]
+        for k in range(3):
+            vel[i, k] = (vel[i, k] + a * (F[i, k] + C[i] * v_ref[i, k])) / da
+            omg[i, k] = (omg[i, k] + b * (T[i, k] + Cr[i] * w_ref[i, k])) / db
+
+
+@njit(cache=True)
 def drift(pos, vel, fixed, dt, ref):
     """x += dt v; returns max |x − ref|² (displacement since the last neighbour build)."""
     dmax = 0.0
@@ -321,17 +338,39 @@ class DEM:
                 self.planes, self.hist_w, self.roller, Y, G, beta, mu, mur, gx, gy, gz, self.dt, self.ext,
                 self.F, self.T)
 
-    def step(self) -> None:
-        """One velocity-Verlet step (order in the module docstring)."""
+    def step(self, drag: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None) -> None:
+        """One velocity-Verlet step (order in the module docstring). drag = (C, Cr, v_ref, ω_ref): an
+        implicit linear drag on each particle in both half kicks (kick_drag; the melt's fluid force)."""
         p, h = self.p, 0.5 * self.dt
-        kick(p.vel, p.omg, self.F, self.T, self.mass, self.inertia, p.fixed, h)
+        self._kick(h, drag)
         d2 = drift(p.pos, p.vel, p.fixed, self.dt, self.ref)
         if d2 > (0.5 * self.skin) ** 2:
             self._rebuild()
         self.contacts = compute_forces(*self._force_args())
-        kick(p.vel, p.omg, self.F, self.T, self.mass, self.inertia, p.fixed, h)
+        self._kick(h, drag)
         self.time += self.dt
         self.steps += 1
+
+    def _kick(self, h: float, drag) -> None:
+        p = self.p
+        if drag is None:
+            kick(p.vel, p.omg, self.F, self.T, self.mass, self.inertia, p.fixed, h)
+        else:
+            kick_drag(p.vel, p.omg, self.F, self.T, self.mass, self.inertia, p.fixed, h, *drag)
+
+    def refresh_forces(self) -> None:
+        """Recompute F and T at the current positions (after a change of ext or of the velocities from
+        outside: the first half kick of the next step uses them)."""
+        self.contacts = compute_forces(*self._force_args())
+
+    def set_fixed(self, fixed: np.ndarray) -> None:
+        """Hold the particles where `fixed` (they still push the others) and let the rest move; the pair list
+        is rebuilt (it leaves out pairs of two fixed particles), keeping the contact histories."""
+        if np.array_equal(fixed, self.p.fixed):
+            return
+        self.p.fixed[:] = fixed
+        self._rebuild()
+        self.contacts = compute_forces(*self._force_args())
 
     def run(self, n: int) -> None:
         for _ in range(n):

@@ -100,15 +100,24 @@ class MeltFlow:
             E += E_vapour
         return V_lid, V_vapour, E
 
-    def step(self, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, dt: float, phi: np.ndarray | None = None) -> float:
+    def step(self, alpha: np.ndarray, T: np.ndarray, hv: np.ndarray, dt: float, phi: np.ndarray | None = None,
+             motion=None, target=None) -> float:
         """One flow step on the current box (find_box first); α1, the enthalpy hv and T updated in place. Returns the
-        viscous dissipation [J] added to hv. phi: the resting powder particles' volume fraction (physics.powder):
-        obstacles to the flow (coupling/penalization.py), metal to the energy (T = T(h, min(1, α1 + φ_p)))."""
+        viscous dissipation [J] added to hv. phi: the powder particles' volume fraction (physics.powder):
+        obstacles to the flow (coupling/penalization.py), metal to the energy (T = T(h, min(1, α1 + φ_p))).
+        motion: the moving particles (coupling/motion.py), which record the fluid force of each sub-step;
+        target: their rigid velocity on the box's cells (the penalization's target), None while all rest."""
         box = self.box
+        pen = self.solver.penalization
+        if pen is not None:
+            pen.target = target
+        self.solver.keep_projected = motion is not None
         if box is None:
             for x in self.state.U:
                 x[:] = 0.0
             self.state.p[:] = 0.0
+            if motion is not None:
+                motion.end(False)
             return 0.0
         U0 = []
         for a, x in enumerate(self.state.U):
@@ -128,8 +137,15 @@ class MeltFlow:
             self.solver.sweeps = sweeps0
             dissipated, ok, bad = 0.0, True, 0
             T_old = np.empty_like(Tb)
+            if motion is not None:
+                motion.begin()
             for _ in range(n_sub):
+                if motion is not None:
+                    f0, T0, U0 = f.copy(), Tb.copy(), tuple(u.copy() for u in st.U)
                 self.solver.step(st, f, Tb, dt / n_sub, Energy(hb, tb.h1, tb.rho_c2, tb.T0, tb.dT), phib)
+                if motion is not None:
+                    motion.record(box, f0, T0, phib, U0, self.solver.projected, target, dt / n_sub,
+                                  self.solver.props, self.terms.darcy)
                 dissipated += self.solver.stats["dissipated_J"]
                 self.pressure_iterations += self.solver.stats["pressure_iterations"]
                 self.viscous_iterations += self.solver.stats["viscous_iterations"]
@@ -143,6 +159,8 @@ class MeltFlow:
             if ok:
                 break
         self.substeps = n_sub
+        if motion is not None:
+            motion.end(ok)
         umax = self.solver.umax
         if not ok or f.min() < -ALPHA_BOUND_TOL or f.max() > 1 + ALPHA_BOUND_TOL:
             raise NumericalError(

@@ -128,9 +128,12 @@ class FlowSolver:
         if terms.recoil:
             self.face_forces.append(RecoilForce())
         self.dampings: list[Damping] = [DarcyDamping(props.K_c, props.C_k)] if terms.darcy else []
-        if terms.particle_penalization:
-            self.dampings.append(ParticlePenalization(props.K_c, props.C_k))
+        self.penalization = ParticlePenalization(props.K_c, props.C_k) if terms.particle_penalization else None
+        if self.penalization is not None:
+            self.dampings.append(self.penalization)
         self._vof: dict[tuple, VOFAdvection] = {}
+        self.keep_projected = False     # keep uⁿ⁺¹ after the projection in self.projected
+        self.projected: tuple[np.ndarray, ...] | None = None
         self.sweeps = 0
         self.force_accel = 0.0
         self.free_bodies = 0
@@ -226,10 +229,13 @@ class FlowSolver:
         # 2. surface forces
         F = self.surface_forces(ctx)
         self.force_accel = max(float(np.abs(Fa / ra).max()) for Fa, ra in zip(F, rho_f))
-        # 3. predictor right-hand side
+        # 3. predictor right-hand side (with the moving particles' damping source D_f V_f: penalization.py)
+        S = self.penalization.face_source(ctx) if self.penalization is not None else None
         rhs = []
         for a in range(3):
             r = rho_f[a] * U[a] / dt + F[a]
+            if S is not None:
+                r += S[a]
             if tm.gravity and a == 0:
                 r -= rho_f[a] * pr.gravity
             sl_in, sl_lo, sl_hi = _interior(a)
@@ -252,6 +258,8 @@ class FlowSolver:
         ps = PressureSolver(beta, dx)
         ps.solve(div / dt, phi, tol=self.pressure_tol)
         correct(*U, phi, *beta, dt, dx)
+        if self.keep_projected:        # uⁿ⁺¹ before advection: the velocity the dampings acted on (fluid_force.py)
+            self.projected = tuple(x.copy() for x in U)
         divergence(*U, dx, div)
         max_div = float(np.abs(div).max())
         p += phi
