@@ -144,3 +144,35 @@ def test_state_table_resumes_at_any_step(small_scene_dict, flow):
             resumed += 1
             assert np.array_equal(m.alpha, twin.alpha) and np.array_equal(m.flow.state.U[2], twin.flow.state.U[2])
     assert steps > 100 and (resumed > 20 or not flow)
+
+
+def test_moving_powder_resumes_from_its_state_table():
+    """With moving particles the state table holds their motion (positions, velocities, where each was last
+    voxelised, the last fluid force and stiffness): restored after any step of a 300 W track over a touching
+    bed, once the melt flows and pushes them, the next step is the same to the bit."""
+    from slmflow.io.melt_checkpoint import restore_state, state_arrays, state_attrs
+    from slmflow.melt_model import MeltModel
+    from slmflow.verification.powder import lattice_bed, powder_track_scene
+
+    d = powder_track_scene(t_end_us=40.0)
+    d["physics"]["particle_motion"] = True
+    sc = validate_scene(d)
+    bed = lattice_bed((160, 160), 80, 30)
+    m = MeltModel(sc, particles=bed)
+    checked = 0
+    while m.time < 30e-6:
+        if m.motion.awake.any() and m.flow.box is not None and m.motion.force.any():
+            arrays = {k: (dims, np.array(v, copy=True)) for k, (dims, v, _) in state_arrays(m).items()}
+            ds = xr.Dataset(arrays, attrs=dict(state_attrs(m), simulated_time_s=m.time, steps=m.steps))
+            twin = MeltModel(sc, material=m.material, tables=m.tables, particles=lattice_bed((160, 160), 80, 30))
+            restore_state(twin, ds)
+            dt = m.stable_dt()
+            m.step(dt)
+            twin.step(dt)
+            assert np.array_equal(m.T, twin.T) and np.array_equal(m.powder.p.pos, twin.powder.p.pos)
+            checked += 1
+            if checked == 3:
+                break
+        else:
+            m.step(m.stable_dt())
+    assert checked == 3

@@ -194,6 +194,57 @@ class ParticleMotion:
         self.revoxelised = 0
         self.awake_steps = 0                              # Σ over steps of awake particles (the saving)
 
+    # --- checkpoint ----------------------------------------------------------------------------------
+    #: The columns of state_matrix: the bed's particle motion, and per member what the motion carries
+    #: from step to step (where it was voxelised, where its field was shifted to, the last fluid force and
+    #: stiffness, the velocity that force was measured at, whether it is awake).
+    COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "vox_x", "vox_y", "vox_z", "field_x", "field_y",
+               "field_z", "Fx", "Fy", "Fz", "Tx", "Ty", "Tz", "C", "Cr", "last_vx", "last_vy", "last_vz", "last_wx",
+               "last_wy", "last_wz", "awake", "had")
+
+    def state_matrix(self) -> np.ndarray:
+        """The motion state, a row per particle of the bed (non-members: zeros but their motion)."""
+        p = self.powder.p
+        M = np.zeros((p.n, len(self.COLUMNS)))
+        M[:, 0:3], M[:, 3:6], M[:, 6:9] = p.pos, p.vel, p.omg
+        k = self.members
+        M[k, 9:12], M[k, 12:15] = self.vox_pos, self.field_pos
+        M[k, 15:18], M[k, 18:21], M[k, 21], M[k, 22] = self.force, self.torque, self.C, self.Cr
+        M[k, 23:26], M[k, 26:29] = self._last_v, self._last_w
+        M[k, 29], M[k, 30] = self.awake, self._had
+        return M
+
+    def set_state_matrix(self, M: np.ndarray) -> None:
+        """Restore state_matrix M (after φ_p and the enthalpy were restored): the members that had been
+        voxelised elsewhere than where the bed put them get their cell lists from there again (φ_p is left
+        as restored)."""
+        p = self.powder.p
+        p.pos[:], p.vel[:], p.omg[:] = M[:, 0:3], M[:, 3:6], M[:, 6:9]
+        k = self.members
+        moved = np.flatnonzero((M[k, 9:12] != self.vox_pos).any(axis=1))
+        self.vox_pos[:], self.field_pos[:] = M[k, 9:12], M[k, 12:15]
+        self.force[:], self.torque[:], self.C[:], self.Cr[:] = M[k, 15:18], M[k, 18:21], M[k, 21], M[k, 22]
+        self._last_v[:], self._last_w[:] = M[k, 23:26], M[k, 26:29]
+        self.awake[:], self._had[:] = M[k, 29] > 0, M[k, 30] > 0
+        self._dem = None
+        if moved.size:
+            pw, g = self.powder, self.powder.grid
+            at = p.pos.copy()
+            at[k[moved]] = self.vox_pos[moved]
+            off, cells, fracs = voxelise(at, p.rad, k[moved], g.dx, g.nz, g.ny, g.nx, VOXEL_SUBSAMPLES)
+            cl = [pw.cells[pw.offsets[i]:pw.offsets[i + 1]] for i in range(k.size)]
+            fl = [pw.fracs[pw.offsets[i]:pw.offsets[i + 1]] for i in range(k.size)]
+            for j, i in enumerate(moved):
+                cl[i], fl[i] = cells[off[j]:off[j + 1]], fracs[off[j]:off[j + 1]]
+            self._set_lists(cl, fl)
+
+    def _set_lists(self, cl: list, fl: list) -> None:
+        pw = self.powder
+        counts = np.array([c.size for c in cl], np.int64)
+        pw.offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        pw.cells = np.concatenate(cl).astype(np.int64)
+        pw.fracs = np.concatenate(fl)
+
     # --- before the flow step ---------------------------------------------------------------------
     def live(self) -> np.ndarray:
         return self.powder.state[self.members] == POWDER
@@ -390,9 +441,6 @@ class ParticleMotion:
             self.vox_pos[i] = pw.p.pos[k]
             parts_cells[i], parts_fracs[i] = nc, nf
         phi[np.abs(phi) < 1e-12] = 0.0
-        counts = np.array([c.size for c in parts_cells], np.int64)
-        pw.offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        pw.cells = np.concatenate(parts_cells).astype(np.int64)
-        pw.fracs = np.concatenate(parts_fracs)
+        self._set_lists(parts_cells, parts_fracs)
         self.revoxelised += go.size
         return True

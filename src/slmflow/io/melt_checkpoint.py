@@ -29,6 +29,7 @@ import netCDF4
 import numpy as np
 import xarray as xr
 
+from ..coupling.motion import ParticleMotion
 from ..diagnostics import MELT_DIAGNOSTICS
 from ..errors import InputError
 from .checkpoint import global_attrs, grid_coords, read_checkpoint, temporary_beside, write_checkpoint
@@ -52,6 +53,10 @@ def always(m) -> bool:
 
 def has_powder(m) -> bool:
     return m.powder is not None
+
+
+def has_motion(m) -> bool:
+    return getattr(m, "motion", None) is not None
 
 
 def moves_metal(m) -> bool:
@@ -100,6 +105,9 @@ STATE_FIELDS: tuple[StateField, ...] = (
            lambda m: m.powder.melt_time, has_powder),
     _field("particle_solidus_fraction_peak", PARTICLE, "1", "largest volume fraction of the particle above the solidus "
            "so far (> 0 and still powder: partially melted)", lambda m: m.powder.solidus_fraction_peak, has_powder),
+    StateField("particle_motion_state", ("particle", "motion_column"), "SI",
+               "moving powder (coupling/motion.py), per particle: " + " ".join(ParticleMotion.COLUMNS),
+               lambda m: m.motion.state_matrix(), lambda m, v: m.motion.set_state_matrix(v), has_motion, last=True),
     _field("state_T", CELLS, "K", "temperature at simulated_time_s (restart state)", lambda m: m.T),
     _field("state_h", CELLS, "J m-3", "volumetric enthalpy at simulated_time_s (restart state)", lambda m: m.enthalpy),
     # The conduction kernel updates k from its own bracket arithmetic (fast-math) as it writes T; k(T)
@@ -151,6 +159,9 @@ STATE_ATTRS: tuple[StateAttr, ...] = tuple(make(name) for name, make in (
     ("powder_overlap_volume_m3", _attr_of("tally.powder_overlap_volume", float, has_powder)),
     ("dt_rate_per_s", _attr_of("conduction.rate")),
     ("flow_steps", _attr_of("flow.flow_steps", int, has_flow)),
+    ("particle_dem_steps", _attr_of("motion.dem_steps", int, has_motion)),
+    ("particle_revoxelised", _attr_of("motion.revoxelised", int, has_motion)),
+    ("particle_awake_steps", _attr_of("motion.awake_steps", int, has_motion)),
     ("flow_active_cells", _attr_of("flow.active_cells", int, has_flow)),
     ("flow_sweeps", _attr_of("flow.solver.sweeps", int, has_flow)),
     ("flow_pressure_iterations", _attr_of("flow.pressure_iterations", int, has_flow)),
@@ -310,7 +321,7 @@ class MeltRecord:
         """Add the final state, diagnostics and attributes to the snapshot file and rename it to `out`."""
         ds = self.dataset(wall, complete=True)
         with netCDF4.Dataset(self.snapshots, "a") as nc:
-            for dim in ("diag_time", "particle"):
+            for dim in ("diag_time", "particle", "motion_column"):
                 if dim in ds.sizes and dim not in nc.dimensions:
                     nc.createDimension(dim, ds.sizes[dim])
             for name, v in ds.variables.items():
