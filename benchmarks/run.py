@@ -39,6 +39,10 @@
     8, 5 and 4 µm: pool width and depth and particles melted against 4 µm, wall time; the operators' and the
     penalization's shares of a step; the coupled step against the bare-plate flow step on the same 5 µm
     grid → benchmarks/out/powder_track.csv (~6 min).
+(s) Powder moved by the melt (physics.particle_motion) against resting powder on the 5 µm track of (o):
+    wall time, flow step, the motion operator's share, the share of particle-steps awake (the rest sleep),
+    DEM steps, re-voxelisations, the largest displacement, and the pool and melted count of each
+    → benchmarks/out/powder_motion.csv.
 (p) The build cycle (issue 31 §7): every stage of the paper's multi-layer case (config/studies/
     paper_multi_layer.yaml: two layers of two tracks), coarsened to 10 µm cells and the thermal model
     (the 4 µm flow case takes hours a layer), timed stage by stage, layer 2 against layer 1 beside the
@@ -872,8 +876,9 @@ POWDER_BENCH_POWER_W = 150.0
 POWDER_SAMPLE_S = 5e-6
 
 
-def _powder_track_run(dx: float, powder: bool) -> dict:
-    """(o): one run of the powder hard case (or the same track on the bare plate), timed per operator."""
+def _powder_track_run(dx: float, powder: bool, motion: bool = False) -> dict:
+    """(o), (s): one run of the powder hard case (or the same track on the bare plate), timed per operator;
+    motion: the particles moved by the melt (physics.particle_motion)."""
     from slmflow.config import validate_scene
     from slmflow.coupling.penalization import ParticlePenalization
     from slmflow.diagnostics import melt_pool_size
@@ -881,6 +886,7 @@ def _powder_track_run(dx: float, powder: bool) -> dict:
     from slmflow.verification.powder import lattice_bed, powder_track_scene
     d = powder_track_scene(power_W=POWDER_BENCH_POWER_W, cell_um=dx)
     d["physics"]["powder"] = powder
+    d["physics"]["particle_motion"] = motion
     if not powder:
         d["domain"]["powder_layer_um"] = 0
     sc = validate_scene(d)
@@ -922,7 +928,30 @@ def _powder_track_run(dx: float, powder: bool) -> dict:
             "share_particles": spent.get("particles", 0.0) / wall, "share_flow": spent["flow"] / wall,
             "share_penalization": pen[0] / wall, "width_um": W * 1e6, "depth_um": D * 1e6,
             "particles_melted": m.powder.counts()["melted"] if powder else 0,
-            "particles": m.powder.p.n if powder else 0}
+            "particles": m.powder.p.n if powder else 0, "motion": motion,
+            "share_motion": spent.get("particle_motion", 0.0) / wall,
+            "awake_share": m.motion.awake_steps / (m.motion.members.size * m.steps) if motion else 0.0,
+            "dem_steps": m.motion.dem_steps if motion else 0, "revoxelised": m.motion.revoxelised if motion else 0,
+            "max_displacement_um": (float(np.abs(m.powder.p.pos - lattice_bed((160, 160), 80, 30).pos).max()) * 1e6
+                                    if motion else 0.0)}
+
+
+def powder_motion_bench() -> None:
+    """(s), see the module docstring."""
+    import pandas as pd
+    rows = [_powder_track_run(5.0, True, motion=False), _powder_track_run(5.0, True, motion=True)]
+    rest, move = rows
+    print(f"  5 µm, {POWDER_BENCH_POWER_W:g} W: resting powder {rest['wall_s']:.0f} s ({rest['steps']} steps), moving "
+          f"{move['wall_s']:.0f} s ({move['steps']} steps): {move['wall_s'] / rest['wall_s']:.2f}× the run; flow step "
+          f"{move['flow_s_per_step'] * 1e3:.1f} against {rest['flow_s_per_step'] * 1e3:.1f} ms; motion operator "
+          f"{move['share_motion']:.1%} of the run; awake {move['awake_share']:.1%} of particle-steps, "
+          f"{move['dem_steps']} DEM steps, {move['revoxelised']} re-voxelisations, largest displacement "
+          f"{move['max_displacement_um']:.2f} µm; pool W×D {move['width_um']:.1f}×{move['depth_um']:.1f} against "
+          f"{rest['width_um']:.1f}×{rest['depth_um']:.1f} µm, melted {move['particles_melted']} against "
+          f"{rest['particles_melted']}", flush=True)
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_csv(OUT / "powder_motion.csv", index=False, float_format="%.6g")
+    print(f"  wrote {OUT / 'powder_motion.csv'}")
 
 
 def powder_track_bench() -> None:
@@ -1128,6 +1157,7 @@ PARTS = {
     "p": ("the build cycle: stage costs of two layers", lambda bw: cycle_bench()),
     "q": ("the flow's active region over two tracks", lambda bw: cycle_active_region()),
     "r": ("threads on an idle and on a busy machine", lambda bw: threads_busy_machine()),
+    "s": ("powder moved by the melt against resting powder", lambda bw: powder_motion_bench()),
 }
 
 

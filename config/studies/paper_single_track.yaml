@@ -1,12 +1,12 @@
 # The paper's validation single tracks (Yu & Zhao 2021, Tables 3-4, §3.2-3.3): 4 um cells, CFD domain
 # 720 x 400 x 220 um, an 80 um substrate under a 100 um powder layer, laser 150/200/300 W Gaussian and
 # 200 W uniform at 0.6 m/s, absorptivity 1 (the paper's model), with the melt-pool flow and the powder.
-# The powder rests in this version (no fluid force on the particles yet). Each case takes hours on 2 cores:
+# The powder moves with the melt (physics.particle_motion: Eq. 5 and the DEM). Each case takes hours on 2 cores:
 # a study to run on a cluster (workflow/profiles/slurm), not in make demo.
 name: paper_single_track
 description: >
   Yu & Zhao (2021) validation single tracks at 4 um over a 100 um Ti-6Al-4V powder layer (thermal model,
-  melt-pool flow, resting powder).
+  melt-pool flow, powder moved by the melt).
 base:
   material: Ti6Al4V
   domain: {size_um: [720, 400, 220], cell_um: 4, substrate_um: 80, powder_layer_um: 100}
@@ -18,7 +18,7 @@ base:
     absorptivity: 1.0
     wavelength_nm: 1070
   scan: {tracks: 1, start_um: [100, 200], length_um: 520}
-  physics: {evaporation: true, radiation: true, convection: true, flow: true, powder: true}
+  physics: {evaporation: true, radiation: true, convection: true, flow: true, powder: true, particle_motion: true}
   flow: {lid: absorbing}
   numerics: {t_end_us: 900, checkpoint_every_us: 50}
 sweep:

@@ -19,7 +19,6 @@ from .laser import LaserSource
 from .materials import Material, PropertyTables, build_tables, load_material
 from .coupling.motion import ParticleMotion
 from .dem.bed import contact_law
-from .dem.walls import plane
 from .operators import (ConductionOperator, EscapedMetalOperator, FlowOperator, LaserOperator, MeltState, Operator,
                         ParticleMotionOperator, PowderMeltingOperator, SurfaceLossOperator, Tally)
 from .surface_losses import SurfaceLosses
@@ -123,14 +122,15 @@ class MeltModel:
 
     def _motion(self) -> ParticleMotion | None:
         """The moving powder (physics.particle_motion, with powder and flow): the DEM of the bed's contact
-        law against the plate's top plane."""
+        law between the particles, with no walls: solid metal (the plate, the part) holds a particle by the
+        Darcy law through the penalization (its drag stiffness, coupling/fluid_force.py), and molten metal
+        lets it in, which a plane at the plate's top would not."""
         ph = self.scene.physics
         if not (ph.particle_motion and self.powder is not None and self.flow is not None):
             return None
         settings = self.scene.powder or PowderSettings()
         law = contact_law(settings, self.material)
-        top = self.scene.domain.substrate_um * UM
-        planes = np.array([plane((0.0, 0.0, top), (0.0, 0.0, 1.0))])
+        planes = np.zeros((0, 8))
         return ParticleMotion(self.powder, law, planes, settings.contact.time_step_fraction,
                               self.flow.T_threshold, self.scene.flow.gravity_m_per_s2, self.tables)
 

@@ -197,7 +197,9 @@ class FlowOperator:
             # the box comes from the state at the start of the step (sync); where nothing was molten then,
             # melt that this step's heating made flows at once
             self.flow.find_box(s.alpha, s.T)
-        target = self.motion.prepare(s.T, self.flow.box) if self.motion is not None else None
+        target = None
+        if self.motion is not None:
+            self.flow.box, target = self.motion.prepare(s.T, self.flow.box, self.flow.band)
         if self.flow.box is None:
             if self.motion is not None:
                 self.motion.end(False)

@@ -164,3 +164,33 @@ def test_motion_is_built_only_where_the_scene_needs_it():
     assert not m.motion.awake.any() and m.motion.dem_steps == 0
     d["physics"]["flow"] = False
     assert "particle_motion" not in [o.name for o in MeltModel(validate_scene(d), particles=bed).operators]
+
+
+@pytest.mark.slow
+def test_particle_striking_the_melt_at_two_metres_per_second():
+    """Hard case: a 30 µm particle falling at 2 m/s onto a molten plate surface (5 µm cells, 25 µs): no NaN, α1
+    bounded, metal volume (melt + powder + ejected) closed to 1e-10 and energy to 1 % (measured 1e-13 and
+    7e-12), and the particle stopped by the melt (its momentum taken up by the fluid)."""
+    from slmflow.config import UM
+    d = powder_track_scene(power_W=20.0, t_end_us=25.0)
+    d["physics"]["particle_motion"] = True
+    sc = validate_scene(d)
+    r = 15 * UM
+    p = Particles.create(np.array([[80 * UM, 80 * UM, (80 + 15 + 10) * UM]]), np.array([r]), 4420.0,
+                         vel=np.array([[0.0, 0.0, -2.0]]))
+    T = np.full(sc.domain.shape, 300.0)
+    T[12:16] = 2100.0                     # the plate's top 20 µm molten
+    m = MeltModel(sc, particles=p, T=T)
+    V0, E0 = m.metal_volume(), m.stored_energy()
+    lo, hi = 0.0, 1.0
+    while m.time < sc.t_end_s * (1 - 1e-12):
+        m.step(min(m.stable_dt(), sc.t_end_s - m.time))
+        lo, hi = min(lo, m.alpha.min()), max(hi, m.alpha.max())
+    tl = m.tally
+    assert np.isfinite(m.T).all() and lo >= -1e-8 and hi <= 1 + 1e-8
+    V = m.metal_volume() + tl.ejected_volume + tl.powder_overlap_volume
+    assert abs(V / V0 - 1) <= 1e-10
+    change = m.stored_energy() - E0
+    bal = change - tl.absorbed + tl.lost_total + tl.boundary - tl.dissipated + tl.ejected
+    assert abs(bal) <= 1e-2 * abs(change)
+    assert np.linalg.norm(m.powder.p.vel[0]) < 0.1 and m.motion.revoxelised > 0

@@ -36,6 +36,7 @@ from numba import njit
 
 from ..dem.contact import ContactLaw
 from ..dem.engine import DEM, stable_dt
+from ..flow.active_region import union_box
 from ..flow.darcy import darcy_coefficient
 from .fluid_force import exchange_density, inner_density, inner_fluid_density, particle_sums
 from .penalization import penalization_coefficient
@@ -120,6 +121,18 @@ def remove_metal(cells, fracs, hv, phi, T, h1, c2, T0, dT):
         V += f
         E += e
     return V, E
+
+
+def keep_volume(fracs: np.ndarray, volume: float) -> None:
+    """Scale the cut cells' fractions (those below 1) in place so that they sum, with the full cells, to
+    `volume` [cells]: the particle keeps the metal volume it had on the grid when it is voxelised again
+    (the midpoint voxelisation's error changes with the position, ~0.1 % at D = 6Δx; the plate-trimmed
+    volume of a particle that leaves the plate stays trimmed), so the metal volume is closed to round-off."""
+    cut = fracs < 1.0
+    rest = volume - float(fracs[~cut].sum())
+    have = float(fracs[cut].sum())
+    if have > 0.0 and rest > 0.0:
+        fracs[cut] = np.minimum(fracs[cut] * (rest / have), 1.0)
 
 
 @njit(cache=True)
@@ -249,9 +262,10 @@ class ParticleMotion:
     def live(self) -> np.ndarray:
         return self.powder.state[self.members] == POWDER
 
-    def prepare(self, T: np.ndarray, box) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """Wake the particles that are hot or moving, put the others to sleep; the awake ones' rigid velocity
-        on the box's cells (w, v, u), or None when none of them is awake."""
+    def prepare(self, T: np.ndarray, box, band: int):
+        """Wake the particles that are hot or moving, put the others to sleep; the flow's box grown to hold
+        the awake ones (and `band` cells round them: a particle the box cut would push its fluid against
+        the box's wall), and their rigid velocity on its cells (w, v, u), or None when none is awake."""
         pw = self.powder
         live = self.live()
         t = np.empty(live.size)
@@ -261,14 +275,19 @@ class ParticleMotion:
         self.awake = live & ~self.base_fixed & (hot | (speed > SLEEP_SPEED) | self._touched())
         which = np.flatnonzero(self.awake).astype(np.int64)
         self.awake_steps += which.size
-        if which.size == 0 or box is None:
-            return None
+        if which.size == 0:
+            return box, None
         g = pw.grid
+        k = self.members[which]
+        lo = np.floor((pw.p.pos[k] - pw.p.rad[k, None]) / g.dx).astype(int).min(axis=0) - band
+        hi = np.floor((pw.p.pos[k] + pw.p.rad[k, None]) / g.dx).astype(int).max(axis=0) + band + 1
+        around = tuple(slice(max(int(lo[a]), 0), min(int(hi[a]), n)) for a, n in zip((2, 1, 0), g.shape))
+        box = union_box(box, around)
         V = [np.zeros(g.ncells) for _ in range(3)]
         idx = self.members[which]
         rigid_velocity(pw.offsets, pw.cells, pw.fracs, which, pw.phi.reshape(-1), pw.p.pos[idx], pw.p.vel[idx],
                        pw.p.omg[idx], g.ny, g.nx, g.dx, *V)
-        return tuple(v.reshape(g.shape)[box] for v in V)
+        return box, tuple(v.reshape(g.shape)[box] for v in V)
 
     def _touched(self) -> np.ndarray:
         """Members in contact with a member that moves faster than SLEEP_SPEED (at the last DEM step): they
@@ -430,7 +449,8 @@ class ParticleMotion:
         parts_fracs = [pw.fracs[pw.offsets[i]:pw.offsets[i + 1]] for i in range(self.members.size)]
         for j, i in enumerate(go):
             oc, of = parts_cells[i], parts_fracs[i]
-            nc, nf = new_cells[new_off[j]:new_off[j + 1]], new_fracs[new_off[j]:new_off[j + 1]]
+            nc, nf = new_cells[new_off[j]:new_off[j + 1]], new_fracs[new_off[j]:new_off[j + 1]].copy()
+            keep_volume(nf, float(of.sum()))
             k = self.members[i]
             shift = np.rint((pw.p.pos[k] - self.field_pos[i]) / dx).astype(np.int64)   # (x, y, z) cells
             shift_heat(oc, of, nc, nf, int(shift[2]), int(shift[1]), int(shift[0]), g.ny, g.nx, hvf, Tf,

@@ -24,6 +24,13 @@ def active_box(alpha1: np.ndarray, T: np.ndarray, T_threshold: float, band: int)
     return tuple(out)
 
 
+def union_box(a: tuple[slice, slice, slice] | None, b: tuple[slice, slice, slice] | None):
+    """The smallest box holding boxes a and b (either may be None)."""
+    if a is None or b is None:
+        return a if b is None else b
+    return tuple(slice(min(x.start, y.start), max(x.stop, y.stop)) for x, y in zip(a, b))
+
+
 def face_slices(box: tuple[slice, slice, slice], axis: int) -> tuple[slice, slice, slice]:
     """The faces of component `axis` that belong to the box (its walls included)."""
     return tuple(slice(s.start, s.stop + 1) if a == axis else s for a, s in enumerate(box))

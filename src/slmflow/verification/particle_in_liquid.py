@@ -8,7 +8,8 @@ mu (α1 = 1), except inside the particle, where the fluid is gas (α1 = 1 − φ
 `plate_cells` layers (α1 = 1, melt fraction 0: held by the Darcy law) with the particle on it. The
 driver loop is the melt stage's order, reduced to what these cases need: a flow step with the particle's
 rigid velocity as the penalization's target (recording the fluid force), then the DEM step of the
-particle (contacts with the plate's top plane, gravity, the force) and its re-voxelisation.
+particle (gravity, the force; no walls: the solid plate holds it through the Darcy law, as in the melt
+stage) and its re-voxelisation.
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ from ..coupling.motion import ParticleMotion
 from ..coupling.resolved import MeltingCriterion, PowderInGrid
 from ..dem.contact import ContactLaw
 from ..dem.engine import Particles
-from ..dem.walls import plane
 from ..flow.solver import FlowProperties, FlowSolver, FlowState, FlowTerms
 from ..grid import Grid
 from ..materials import build_tables, load_material
@@ -72,8 +72,8 @@ class ParticleInLiquid:
         self.hv = np.zeros(self.shape)
         self.solver.balance_pressure(self.state, self.alpha, self.T)
         law = ContactLaw(1e8, 0.34, 0.5, 0.5, 0.05)
-        planes = np.array([plane((0.0, 0.0, self.plate_cells * self.dx), (0.0, 0.0, 1.0))])
-        self.motion = ParticleMotion(self.powder, law, planes, 0.15, -np.inf, STANDARD_GRAVITY,
+        # no walls, as in the melt stage: the solid plate holds the particle through the Darcy law
+        self.motion = ParticleMotion(self.powder, law, np.zeros((0, 8)), 0.15, -np.inf, STANDARD_GRAVITY,
                                      build_tables(load_material("Ti6Al4V")))
         self.box = tuple(slice(0, n) for n in self.shape)
         self.time = 0.0
@@ -91,7 +91,7 @@ class ParticleInLiquid:
 
     def step(self, dt: float) -> None:
         m = self.motion
-        target = m.prepare(self.T, self.box)      # T_wake = −∞: the particle is always awake (unless fixed)
+        _, target = m.prepare(self.T, self.box, 0)     # T_wake = −∞: the particle is always awake (unless fixed)
         pen = self.solver.penalization
         pen.target = target
         self.solver.keep_projected = True
