@@ -169,8 +169,8 @@ def test_motion_is_built_only_where_the_scene_needs_it():
 @pytest.mark.slow
 def test_particle_striking_the_melt_at_two_metres_per_second():
     """Hard case: a 30 µm particle falling at 2 m/s onto a molten plate surface (5 µm cells, 25 µs): no NaN, α1
-    bounded, metal volume (melt + powder + ejected) closed to 1e-10 and energy to 1 % (measured 1e-13 and
-    7e-12), and the particle stopped by the melt (its momentum taken up by the fluid)."""
+    bounded, metal volume (melt + powder + ejected) closed to 1e-10 and energy to 1 % (measured 2e-13 and
+    1e-11), and the particle stopped at the melt (its momentum taken up by the fluid)."""
     from slmflow.config import UM
     d = powder_track_scene(power_W=20.0, t_end_us=25.0)
     d["physics"]["particle_motion"] = True

@@ -83,4 +83,4 @@ class MarangoniForce:
     capillary = True
 
     def face_forces(self, ctx: FaceContext) -> tuple[np.ndarray, ...]:
-        return marangoni_face_forces(ctx.f, ctx.T, ctx.melt_fraction, ctx.props.dsigma_dT, ctx.dx)
+        return marangoni_face_forces(ctx.f_cap, ctx.T, ctx.melt_fraction, ctx.props.dsigma_dT, ctx.dx)

@@ -52,7 +52,7 @@ class MeltFlow:
         ph, fl = scene.physics, scene.flow
         self.terms = FlowTerms(advection=True, surface_tension=ph.surface_tension, marangoni=ph.marangoni,
                                recoil=ph.recoil, darcy=ph.darcy, gravity=fl.gravity_m_per_s2 > 0,
-                               particle_penalization=ph.powder)
+                               particle_penalization=ph.powder, wetting_particles=ph.powder and ph.particle_motion)
         self.solver = FlowSolver(flow_properties(scene, material), self.terms, dx,
                                  pressure_tol=fl.pressure_tol, viscous_tol=fl.viscous_tol)
         self.tables = tables

@@ -85,6 +85,7 @@ class FlowTerms:
     darcy: bool = True
     gravity: bool = True
     particle_penalization: bool = False     # resting powder particles in the flow (physics.powder)
+    wetting_particles: bool = False         # capillary terms on α1 + φ_p (moving powder: terms.py)
 
 
 @dataclass
@@ -178,7 +179,7 @@ class FlowSolver:
         for a in range(3):
             F[a] *= weight[a]
         if capillary:
-            self.free_bodies = remove_net_force(F, ctx.f, ctx.rho_f)   # internal forces: no net force on a free body
+            self.free_bodies = remove_net_force(F, ctx.f_cap, ctx.rho_f)   # internal forces: no net force on a free body
         for term in self.face_forces:
             if not term.capillary:
                 for a, Fa in enumerate(term.face_forces(ctx)):
@@ -224,7 +225,8 @@ class FlowSolver:
         # 1. properties
         rho_f = face_density(f, pr.rho1, pr.rho2)
         mu = f * pr.mu1_of_T(T) + (1.0 - f) * pr.mu2
-        ctx = FaceContext(f, T, rho_f, dx, pr, particles)
+        cap = np.minimum(f + particles, 1.0) if (tm.wetting_particles and particles is not None) else None
+        ctx = FaceContext(f, T, rho_f, dx, pr, particles, cap)
         D_f = self.damping(ctx)
         # 2. surface forces
         F = self.surface_forces(ctx)

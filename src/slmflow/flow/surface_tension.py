@@ -116,8 +116,8 @@ class SurfaceTensionForce:
         self.curvature_of = curvature_of
 
     def face_forces(self, ctx: FaceContext) -> list[np.ndarray]:
-        kappa = np.empty_like(ctx.f)
-        self.curvature_of(ctx.f, ctx.dx, kappa)
+        kappa = np.empty_like(ctx.f_cap)
+        self.curvature_of(ctx.f_cap, ctx.dx, kappa)
         Fs = [np.zeros_like(r) for r in ctx.rho_f]
-        csf_face_forces(ctx.f, kappa, ctx.props.sigma, ctx.dx, *Fs)
+        csf_face_forces(ctx.f_cap, kappa, ctx.props.sigma, ctx.dx, *Fs)
         return Fs

@@ -10,7 +10,9 @@
   projection's β = 1/(ρ_f + Δt D_f), so a damping imposes no time-step limit.
 
 Both read a :class:`FaceContext`: the step's α1, T, face densities and cell size, and the melt fraction
-f_m(T), computed once when a term first asks for it.
+f_m(T), computed once when a term first asks for it. The capillary terms read ``f_cap``: α1, or, with
+moving powder, α' = min(1, α1 + φ_p), so that melt and the particles it touches are one metal body to
+surface tension (the melt wets the powder) instead of a gas–melt interface round each particle.
 """
 
 from __future__ import annotations
@@ -28,8 +30,10 @@ class FaceContext:
     powder particles' volume fraction `phi` (None without powder)."""
 
     def __init__(self, f: np.ndarray, T: np.ndarray, rho_f: Sequence[np.ndarray], dx: float, props: "FlowProperties",
-                 phi: np.ndarray | None = None):
+                 phi: np.ndarray | None = None, capillary_metal: np.ndarray | None = None):
         self.f, self.T, self.rho_f, self.dx, self.props, self.phi = f, T, rho_f, dx, props, phi
+        #: the metal the capillary terms see: α1, or with wetting particles α' = min(1, α1 + φ_p)
+        self.f_cap = f if capillary_metal is None else capillary_metal
         self._fm: np.ndarray | None = None
 
     @property

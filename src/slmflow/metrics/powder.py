@@ -8,7 +8,8 @@ Pores: gas regions enclosed by metal at the end of the run. A cell is solid when
 Σ(1 − α')·V over its cells, its equivalent diameter (6V/π)^⅓. Porosity = pore volume / (pore volume + the
 volume of the metal that was molten during the run, α1 where T_peak ≥ T_l): the pores of the track.
 
-Particles: ``melted`` turned into melt; ``partially melted`` are still powder at the end but had some of
+Particles: ``ejected`` moved out of the melt grid (moving powder) or rose above the layer's top by more
+than a diameter; ``melted`` turned into melt; ``partially melted`` are still powder at the end but had some of
 their volume above the solidus; ``sticking`` are partially melted particles that touch the track (a cell
 within one cell of the sphere holds track metal: α1 ≥ ½ that was molten). Sticking particles per mm of
 the scanned length.
@@ -21,7 +22,7 @@ import xarray as xr
 from scipy import ndimage
 
 from ..config import UM, Scene
-from ..coupling.resolved import MELTED, OUTSIDE, POWDER
+from ..coupling.resolved import EJECTED, MELTED, OUTSIDE, POWDER
 from ..diagnostics import METAL_THRESHOLD as SOLID_FRACTION    # a cell is metal at α ≥ ½, as everywhere
 
 
@@ -77,6 +78,10 @@ def particle_metrics(ds: xr.Dataset, scene: Scene, liquidus_K: float) -> dict:
     r = ds["radius"].values
     sticking = sum(_touches(track, pos[i], r[i], scene.cell_m) for i in np.flatnonzero(partial))
     length_mm = scene.scan.tracks * scene.scan.length_um * 1e-3
+    # ejected: moved out of the melt grid, or still powder risen above the layer's top by more than a diameter
+    layer_top = float(ds.attrs.get("bed_top_m", scene.domain.substrate_um * 1e-6)) + scene.domain.powder_layer_um * 1e-6
+    risen = (state == POWDER) & (pos[:, 2] - r > layer_top + 2 * r)
     return {"particles_in_grid": int(np.count_nonzero(state != OUTSIDE)), "particles_melted": int(np.count_nonzero(state == MELTED)),
             "particles_partially_melted": int(partial.sum()), "particles_sticking": int(sticking),
+            "particles_ejected": int(np.count_nonzero(state == EJECTED) + risen.sum()),
             "sticking_per_mm": sticking / length_mm}
