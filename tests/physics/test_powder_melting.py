@@ -175,3 +175,21 @@ def test_powder_inputs_refused_with_one_line(bed, tmp_path):
     r = run_cli("melt", sc, "--powder", bed, "--out", tmp_path / "m.nc")
     assert r.returncode == 2 and "physics.powder" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "m.nc").exists()
+
+
+@pytest.mark.slow
+def test_stage_resumes_a_moving_powder_run(bed, tmp_path):
+    """The melt stage with moving powder (flow, physics.particle_motion) writes its motion state in the
+    restart file and resumes from it: the killed and resumed run ends equal to the uninterrupted one (fields,
+    particle states and positions), and melt.nc carries where the particles went."""
+    sc = validate_scene(one_particle_scene(flow=True, particle_motion=True))
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    run_melt(sc, a, powder=bed, progress=False)
+    with pytest.raises(KeyboardInterrupt):
+        run_melt(sc, b, powder=bed, progress=False, halt_after=2)
+    run_melt(sc, b, powder=bed, progress=False)
+    with xr.open_dataset(a) as da, xr.open_dataset(b) as db:
+        for k in ("state_T", "state_h", "alpha1", "particle_fraction", "particle_state", "px", "pz",
+                  "particle_motion_state"):
+            assert np.array_equal(da[k].values, db[k].values, equal_nan=True), k
+        assert int(da.attrs["particle_dem_steps"]) > 0
