@@ -19,7 +19,7 @@ from slmflow.flow.terms import FaceContext
 from slmflow.grid import Grid
 from slmflow.materials import build_tables, load_material
 from slmflow.melt_model import MeltModel
-from slmflow.verification.particle_in_liquid import ParticleInLiquid
+from slmflow.verification.particle_in_liquid import CONTACT, ParticleInLiquid
 from slmflow.verification.powder import lattice_bed, powder_track_scene
 
 DX = 4e-6
@@ -107,7 +107,7 @@ def test_translated_hot_particle_keeps_its_heat():
     tb = build_tables(load_material("Ti6Al4V"))
     p = Particles.create(np.array([[8.0 * DX, 10.0 * DX, 10.0 * DX]]), np.array([4.5 * DX]), 4420.0)
     pw = PowderInGrid(p, g, MeltingCriterion("any_cell_liquidus", 0.5, 1e9, 1e9), np.zeros(shape))
-    motion = ParticleMotion(pw, ContactLaw(1e8, 0.34, 0.5, 0.5, 0.05), np.zeros((0, 8)), 0.15, -np.inf,
+    motion = ParticleMotion(pw, ContactLaw(*CONTACT), np.zeros((0, 8)), 0.15, -np.inf,
                             STANDARD_GRAVITY, tb)
     metal = np.minimum(pw.phi, 1.0)
     T = np.where(pw.phi > 0, 2000.0, 300.0)

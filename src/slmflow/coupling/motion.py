@@ -35,12 +35,12 @@ import numpy as np
 from numba import njit
 
 from ..dem.contact import ContactLaw
-from ..dem.engine import DEM, stable_dt
+from ..dem.engine import DEM, Particles, stable_dt
 from ..flow.active_region import union_box
 from ..flow.darcy import darcy_coefficient
 from .fluid_force import exchange_density, inner_density, inner_fluid_density, particle_sums
 from .penalization import penalization_coefficient
-from .resolved import EJECTED, POWDER, VOXEL_SUBSAMPLES, PowderInGrid, voxelise
+from .resolved import EJECTED, PHI_ROUNDOFF, POWDER, VOXEL_SUBSAMPLES, PowderInGrid, voxelise
 
 #: A particle is voxelised again once it is this many cells away from where it was last voxelised.
 REVOXELISE_CELLS = 0.25
@@ -116,7 +116,7 @@ def remove_metal(cells, fracs, hv, phi, T, h1, c2, T0, dT):
         e = f * (_lerp(h1, T[c], T0, inv_dT) - c2 * (T[c] - T0))
         hv[c] -= e
         phi[c] -= f
-        if abs(phi[c]) < 1e-12:
+        if abs(phi[c]) < PHI_ROUNDOFF:
             phi[c] = 0.0
         V += f
         E += e
@@ -364,7 +364,6 @@ class ParticleMotion:
     # --- after the flow step ----------------------------------------------------------------------
     def _dem_for(self, live_idx: np.ndarray) -> DEM:
         """The DEM over the live members (fixed where asleep), rebuilt when the live set changes."""
-        from ..dem.engine import Particles
         pw = self.powder
         if self._dem is not None and np.array_equal(live_idx, self._dem_live):
             return self._dem
@@ -460,7 +459,7 @@ class ParticleMotion:
             self.field_pos[i] += shift * dx
             self.vox_pos[i] = pw.p.pos[k]
             parts_cells[i], parts_fracs[i] = nc, nf
-        phi[np.abs(phi) < 1e-12] = 0.0
+        phi[np.abs(phi) < PHI_ROUNDOFF] = 0.0
         self._set_lists(parts_cells, parts_fracs)
         self.revoxelised += go.size
         return True

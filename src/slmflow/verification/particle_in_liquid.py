@@ -29,6 +29,8 @@ from ..materials import build_tables, load_material
 
 #: The Darcy constants of the solid plate and of the penalization (the flow section's defaults' order).
 K_C, C_K = 1e13, 1e-3
+#: Hertz–Mindlin constants of the particle (the powder's defaults: config.ContactSection; ν of Ti-6Al-4V).
+CONTACT = (1e8, 0.34, 0.5, 0.5, 0.05)
 #: Gas inside the particle [kg/m³, Pa s] (argon's order).
 RHO_GAS, MU_GAS = 1.6, 2.2e-5
 
@@ -71,7 +73,7 @@ class ParticleInLiquid:
         self.T = np.full(self.shape, 300.0)
         self.hv = np.zeros(self.shape)
         self.solver.balance_pressure(self.state, self.alpha, self.T)
-        law = ContactLaw(1e8, 0.34, 0.5, 0.5, 0.05)
+        law = ContactLaw(*CONTACT)
         # no walls, as in the melt stage: the solid plate holds the particle through the Darcy law
         self.motion = ParticleMotion(self.powder, law, np.zeros((0, 8)), 0.15, -np.inf, STANDARD_GRAVITY,
                                      build_tables(load_material("Ti6Al4V")))
