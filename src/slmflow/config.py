@@ -153,6 +153,11 @@ class Physics(_Section):
     recoil: bool = Field(True, description="recoil pressure 0.54 p_sat (Eq. 8); used only with flow")
     darcy: bool = Field(True, description="Darcy mushy-zone damping (Eq. 8, K_c and C_k in the flow section); used only with flow")
     evaporation: bool = Field(True, description="evaporative heat loss at the metal surface (Eq. 11, last term)")
+    evaporation_law: Literal["clausius_clapeyron", "as_printed"] = Field(
+        "clausius_clapeyron", description="the exponent of Eq. 11's evaporation loss: 'clausius_clapeyron' = "
+        "L_v M (T − T_LV)/(R T T_LV), as Eq. 8 writes it for the recoil; 'as_printed' = L_v M (T − T_LV)/(R T_LV), "
+        "Eq. 11 as the paper prints it (dimensionally a temperature: e^8 per kelvin for Ti-6Al-4V, so the loss pins "
+        "the surface within a kelvin of T_LV; solved implicitly per cell, surface_losses.py)")
     radiation: bool = Field(True, description="radiative heat loss at the metal surface (Eq. 11)")
     convection: bool = Field(True, description="convective heat loss at the metal surface (Eq. 11)")
     powder: bool = Field(False, description="powder particles in the melt: the bed of a pack/layer checkpoint (slmflow melt "

@@ -12,6 +12,11 @@ take the loss straight out of the enthalpy; each returns the power it removed [W
 ``physics`` are not built.
 
 The exponent is written with R·T·T_LV as in Eq. 8 (Eq. 11 as printed drops the T; VALIDATION.md).
+``physics.evaporation_law: as_printed`` takes Eq. 11 as printed, exp(L_v M (T − T_LV)/(R T_LV)): its
+exponent grows by L_v M/(R T_LV) per kelvin (8.0 for Ti-6Al-4V), so the loss pins the surface within a
+kelvin or two of T_LV whatever the laser brings. An explicit step of so stiff a term diverges (the loss of
+one step would exceed the cell's enthalpy many times over), so that kernel solves each interface cell's
+backward-Euler balance h(T*) = h − Δt·q(T*) by bisection on the cell's own enthalpy table.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from numba import njit, prange
 
 from .config import Scene
 from .materials import R_GAS, SIGMA_SB, Material, PropertyTables
-from .thermal import lerp
+from .thermal import invert_enthalpy, lerp
 
 
 @njit(cache=True, parallel=True)
@@ -98,6 +103,42 @@ def evaporation_loss(idx, grad, a, T, hv, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_d
     return P
 
 
+#: Bisection halvings of the implicit as-printed evaporation: a 10⁴ K bracket to below 1e-10 K.
+_BISECT = 48
+
+
+@njit(cache=True)
+def evaporation_loss_as_printed(idx, grad, a, T, hv, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_dT, vol, h1):
+    """Eq. 11's evaporation with its exponent as printed, L_v M (T − T_LV)/(R T_LV), backward Euler per cell.
+
+    With the prefactor and the weight at Tⁿ, the loss is q(T*) = G·e^{β(T* − T_LV)}, β = L_v M/(R T_LV),
+    and the cell's enthalpy after it is h(T*) = h − Δt·q(T*) on the cell's table (α' fixed). The left side
+    rises with T* and the right side falls, so the root is unique: bisection between the table's bottom and
+    the temperature of h with no loss. exp overflows to inf above ~88 K over T_LV, which reads as 'too hot'."""
+    hf, af, Tf = hv.ravel(), a.ravel(), T.ravel()
+    P = 0.0
+    dT = 1.0 / inv_dT
+    beta = LvM / (R_GAS * Tlv)
+    for n in range(idx.size):
+        c = idx[n]
+        Ti, ak, hc = Tf[c], af[c], hf[c]
+        G = grad[n] * _weight(ak, Ti, c1, c2, T0, inv_dT) * 0.82 * LvM * p0 / math.sqrt(2.0 * math.pi * M * R_GAS * Ti)
+        hi = invert_enthalpy(hc, ak, Ti, h1, c2, T0, dT)
+        if not hi == hi:          # off the table: the guard of the conduction step reports it
+            continue
+        lo = T0
+        for _ in range(_BISECT):
+            mid = 0.5 * (lo + hi)
+            if ak * lerp(h1, mid, T0, inv_dT) + (1.0 - ak) * c2 * (mid - T0) + dt * G * math.exp(beta * (mid - Tlv)) > hc:
+                hi = mid
+            else:
+                lo = mid
+        loss = dt * G * math.exp(beta * (lo - Tlv))
+        hf[c] = hc - loss
+        P += loss / dt * vol
+    return P
+
+
 class SurfaceLosses:
     """The active loss terms of a scene, over the interface of a fixed α'."""
 
@@ -115,8 +156,11 @@ class SurfaceLosses:
             self.terms.append(("radiation", radiation_loss, (s.emissivity * SIGMA_SB, env.ambient_K) + common))
         if ph.evaporation:
             LvM = s.latent_vaporization_J_per_kg * s.molar_mass_kg_per_mol
-            self.terms.append(("evaporation", evaporation_loss,
-                               (LvM, env.pressure_Pa, s.molar_mass_kg_per_mol, s.boiling_K) + common))
+            args = (LvM, env.pressure_Pa, s.molar_mass_kg_per_mol, s.boiling_K) + common
+            if ph.evaporation_law == "as_printed":
+                self.terms.append(("evaporation", evaporation_loss_as_printed, args + (tb.h1,)))
+            else:
+                self.terms.append(("evaporation", evaporation_loss, args))
 
     def update(self, alpha: np.ndarray) -> None:
         """Follow a moved interface (the flow changed α')."""
