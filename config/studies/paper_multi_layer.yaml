@@ -5,6 +5,8 @@
 # The second layer's tracks run back over the first's (layer_rotation_deg 180, as a bidirectional
 # machine would), the part cooled to ambient between the layers. Hours per layer on 2 cores: a study for
 # a cluster (workflow/profiles/slurm), not for make demo.
+# Evaporation as Eq. 11 prints it (physics.evaporation_law: as_printed): the printed exponent pins the
+# surface at T_LV. With the Clausius-Clapeyron exponent these tracks drill keyholes (README, 'Against the paper').
 name: paper_multi_layer
 description: >
   Yu & Zhao (2021) multi-layer model: two layers of two 200 W Gaussian tracks (hatch 0.75 D_L) over 100 um
@@ -15,7 +17,7 @@ base:
   laser: {power_W: 200, radius_um: 70, distribution: gaussian, speed_m_per_s: 0.6, absorptivity: 1.0,
           absorption_model: beer_lambert}
   scan: {tracks: 2, hatch_DL: 0.75, start_um: [100, 147.5], length_um: 440, layer_rotation_deg: 180}
-  physics: {evaporation: true, radiation: true, convection: true, flow: true, powder: true}
+  physics: {evaporation: true, evaporation_law: as_printed, radiation: true, convection: true, flow: true, powder: true}
   flow: {lid: absorbing}
   cycle: {part_temperature: ambient}
   numerics: {t_end_us: 1800, checkpoint_every_us: 50}

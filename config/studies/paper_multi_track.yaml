@@ -6,6 +6,8 @@
 # melts the same powder; particles not wholly inside a case's grid are carried through. Hours per case on
 # 2 cores: a study for a cluster (workflow/profiles/slurm), not for make demo. The paper expects the
 # 1.25 D_L case to leave a discontinuity and sticking particles between the tracks, 0.75 D_L neither.
+# Evaporation as Eq. 11 prints it (physics.evaporation_law: as_printed): the printed exponent pins the
+# surface at T_LV. With the Clausius-Clapeyron exponent these tracks drill keyholes (README, 'Against the paper').
 name: paper_multi_track
 description: >
   Yu & Zhao (2021) multi-track validation: two 200 W Gaussian tracks over a 100 um Ti-6Al-4V powder layer
@@ -16,7 +18,7 @@ base:
   laser: {power_W: 200, radius_um: 70, distribution: gaussian, speed_m_per_s: 0.6, absorptivity: 1.0,
           absorption_model: beer_lambert}
   scan: {tracks: 2, hatch_DL: 1.25, start_um: [100, 200.5], length_um: 520, dwell_us: 0}
-  physics: {evaporation: true, radiation: true, convection: true, flow: true, powder: true}
+  physics: {evaporation: true, evaporation_law: as_printed, radiation: true, convection: true, flow: true, powder: true}
   flow: {lid: absorbing}
   numerics: {t_end_us: 2000, checkpoint_every_us: 50}
   surface: {section_offsets_DL: [-0.357, 0.0, 0.357]}    # the paper's +-50 um sections about each track

@@ -3,6 +3,8 @@
 # (neither). Widths are whole 10 um cells (400 um plus the hatch, rounded up), the tracks symmetric about
 # the centre line. Shorter than the paper's tracks (300 um in a 500 um long domain, 1100 us) so that a case
 # takes about half an hour on one core: a screening run.
+# Evaporation as Eq. 11 prints it (physics.evaporation_law: as_printed): the printed exponent pins the
+# surface at T_LV. With the Clausius-Clapeyron exponent these tracks drill keyholes (README, 'Against the paper').
 name: paper_multi_track_10um
 description: >
   Yu & Zhao (2021) multi-track validation: two 200 W Gaussian tracks over a 100 um Ti-6Al-4V powder layer
@@ -13,7 +15,7 @@ base:
   laser: {power_W: 200, radius_um: 70, distribution: gaussian, speed_m_per_s: 0.6, absorptivity: 1.0,
           absorption_model: beer_lambert}
   scan: {tracks: 2, hatch_DL: 1.25, start_um: [100, 202.5], length_um: 300, dwell_us: 0}
-  physics: {evaporation: true, radiation: true, convection: true, flow: true, powder: true}
+  physics: {evaporation: true, evaporation_law: as_printed, radiation: true, convection: true, flow: true, powder: true}
   flow: {lid: absorbing}
   numerics: {t_end_us: 1100, checkpoint_every_us: 50}
   surface: {section_offsets_DL: [-0.357, 0.0, 0.357]}    # the paper's +-50 um sections about each track

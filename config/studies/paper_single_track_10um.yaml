@@ -2,6 +2,8 @@
 # physics; only the cell size differs. A mean particle spans 3.6 cells and the thinnest 1.8, so this is a
 # screening run, not the paper's resolution: about 15 minutes a case on one core (the 4 um study takes
 # ~15 h a case). Its tables are the coarse Fig. 7 table in the README.
+# Evaporation as Eq. 11 prints it (physics.evaporation_law: as_printed): the printed exponent pins the
+# surface at T_LV. With the Clausius-Clapeyron exponent these tracks drill keyholes (README, 'Against the paper').
 name: paper_single_track_10um
 description: >
   Yu & Zhao (2021) validation single tracks at 10 um (screening) over a 100 um Ti-6Al-4V powder layer (thermal model,
@@ -18,7 +20,7 @@ base:
     absorption_model: beer_lambert   # Eq. 13 as the paper writes it (γ by temperature)
     wavelength_nm: 1070
   scan: {tracks: 1, start_um: [100, 200], length_um: 520}
-  physics: {evaporation: true, radiation: true, convection: true, flow: true, powder: true, particle_motion: true}
+  physics: {evaporation: true, evaporation_law: as_printed, radiation: true, convection: true, flow: true, powder: true, particle_motion: true}
   flow: {lid: absorbing}
   numerics: {t_end_us: 900, checkpoint_every_us: 50}
   surface: {section_offsets_um: [-50.0, 0.0, 50.0]}   # the paper's sections C-C, D-D, E-E (y = 150, 200, 250 um)
