@@ -89,6 +89,16 @@ def radiation_loss(idx, grad, a, T, hv, dt, eps_sb, Tref, c1, c2, T0, inv_dT, vo
     return P
 
 
+#: The factor of Eq. 11's evaporation flux (the paper's 0.82, after its ref. [52]) [-].
+EVAPORATION_FACTOR = 0.82
+
+
+@njit(cache=True, inline="always")
+def _evaporation_prefactor(LvM, p0, M, Ti):
+    """0.82 L_v M p0 / √(2π M R T) of Eq. 11 [W/m²], the flux before its exponential."""
+    return EVAPORATION_FACTOR * LvM * p0 / math.sqrt(2.0 * math.pi * M * R_GAS * Ti)
+
+
 @njit(cache=True)
 def evaporation_loss(idx, grad, a, T, hv, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_dT, vol):
     hf, af, Tf = hv.ravel(), a.ravel(), T.ravel()
@@ -96,7 +106,7 @@ def evaporation_loss(idx, grad, a, T, hv, dt, LvM, p0, M, Tlv, c1, c2, T0, inv_d
     for n in range(idx.size):
         c = idx[n]
         Ti = Tf[c]
-        flux = 0.82 * LvM * p0 / math.sqrt(2.0 * math.pi * M * R_GAS * Ti) * math.exp(LvM * (Ti - Tlv) / (R_GAS * Ti * Tlv))
+        flux = _evaporation_prefactor(LvM, p0, M, Ti) * math.exp(LvM * (Ti - Tlv) / (R_GAS * Ti * Tlv))
         q = grad[n] * _weight(af[c], Ti, c1, c2, T0, inv_dT) * flux
         hf[c] -= dt * q
         P += q * vol
@@ -122,7 +132,7 @@ def evaporation_loss_as_printed(idx, grad, a, T, hv, dt, LvM, p0, M, Tlv, c1, c2
     for n in range(idx.size):
         c = idx[n]
         Ti, ak, hc = Tf[c], af[c], hf[c]
-        G = grad[n] * _weight(ak, Ti, c1, c2, T0, inv_dT) * 0.82 * LvM * p0 / math.sqrt(2.0 * math.pi * M * R_GAS * Ti)
+        G = grad[n] * _weight(ak, Ti, c1, c2, T0, inv_dT) * _evaporation_prefactor(LvM, p0, M, Ti)
         hi = invert_enthalpy(hc, ak, Ti, h1, c2, T0, dT)
         if not hi == hi:          # off the table: the guard of the conduction step reports it
             continue

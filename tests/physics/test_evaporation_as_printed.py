@@ -17,7 +17,7 @@ from slmflow.config import validate_scene
 from slmflow.io.checkpoint import read_checkpoint
 from slmflow.materials import R_GAS, build_tables, load_material
 from slmflow.stages.melt import run_melt
-from slmflow.surface_losses import _weight, evaporation_loss_as_printed
+from slmflow.surface_losses import EVAPORATION_FACTOR, _weight, evaporation_loss_as_printed
 from slmflow.thermal import lerp
 
 
@@ -41,7 +41,7 @@ def test_implicit_loss_matches_the_lambert_solution(T_h):
     P = evaporation_loss_as_printed(np.array([0]), np.array([grad]), np.ones((1, 1, 1)), np.full((1, 1, 1), Tn), hv,
                                     dt, LvM, p0, s.molar_mass_kg_per_mol, s.boiling_K, tb.c1, tb.rho_c2, tb.T0,
                                     1.0 / tb.dT, 1e-15, tb.h1)
-    A = dt * grad * _weight(1.0, Tn, tb.c1, tb.rho_c2, tb.T0, 1.0 / tb.dT) * 0.82 * LvM * p0 \
+    A = dt * grad * _weight(1.0, Tn, tb.c1, tb.rho_c2, tb.T0, 1.0 / tb.dT) * EVAPORATION_FACTOR * LvM * p0 \
         / math.sqrt(2 * math.pi * s.molar_mass_kg_per_mol * R_GAS * Tn)
     C = float(tb.c1[-1])                          # ρ1C1 above T_LV (held constant)
     beta = LvM / (R_GAS * s.boiling_K)
