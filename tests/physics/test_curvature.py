@@ -26,17 +26,17 @@ def kappa_errors(D: float, dim: int, metal_inside: bool = True):
     if not metal_inside:
         f = 1.0 - f
     k = np.empty_like(f)
-    missing = curvature(f, 1.0, k)
+    small = curvature(f, 1.0, k)
     rel = k[~np.isnan(k)] / ((dim - 1) / R * (1 if metal_inside else -1)) - 1
-    return float(rel.mean()), float(np.sqrt(np.mean(rel ** 2))), missing, float(np.abs(rel - rel.mean()).max())
+    return float(rel.mean()), float(np.sqrt(np.mean(rel ** 2))), small, float(np.abs(rel - rel.mean()).max())
 
 
 @pytest.mark.parametrize("dim, D", [(3, 10), (2, 25.6)])
 def test_height_function_curvature_of_circles_and_spheres(dim, D):
     for inside in (True, False):                       # a droplet and a bubble: the sign follows n
-        mean, rms, missing, _ = kappa_errors(D, dim, inside)
+        mean, rms, small, _ = kappa_errors(D, dim, inside)
         print(f"{dim}-D, D = {D} cells, metal {'inside' if inside else 'outside'}: mean κ error {mean:+.2e}, rms {rms:.2e}")
-        assert missing == 0
+        assert small == 0
         assert abs(mean) <= 0.02
         assert rms <= 0.05
 
@@ -62,7 +62,34 @@ def test_no_cell_is_far_off_on_a_finer_sphere():
     ~(3Δ/R)² (−9.8 % for exact heights at the diagonal of R = 10 cells): on D = 20 cells one cell read
     κ 4.9 % off the mean (1.4 % now), which made the droplet's spurious currents grow with refinement.
     Cells steeper than curvature.MAX_SLOPE2 take the fill instead."""
-    mean, _, missing, worst = kappa_errors(20, 3)
+    mean, _, small, worst = kappa_errors(20, 3)
     print(f"3-D, D = 20 cells: mean κ error {mean:+.2e}, largest deviation from the mean {worst:.2e}")
-    assert missing == 0
+    assert small == 0
     assert worst <= WORST_DEVIATION
+
+
+#: Small spheres: |mean κ error| bound and the rms bound, from the measured 2.4 % / 20.7 % (D = 4 cells) and
+#: 0.5 % / 14.3 % (D = 6): the smoothed-normal curvature these bodies take is unbiased but noisy.
+SMALL_MEAN_BOUND = 0.05
+SMALL_RMS_BOUND = 0.25
+
+
+@pytest.mark.parametrize("D", [4, 6])
+def test_a_body_too_small_for_heights_still_has_its_curvature(D):
+    """Under ~8 cells across few cut cells have heights; the fill gave κ = 0 to a D = 4-cell sphere (no
+    surface tension) and one uniform value to a D = 6-cell one. Those cells now take ∇·n of the smoothed
+    normals (curvature.FILL_MIN_SHARE): κ in every cut cell, near 2/R on average, for a droplet and a bubble."""
+    for inside in (True, False):
+        mean, rms, small, _ = kappa_errors(D, 3, inside)
+        print(f"D = {D} cells, metal {'inside' if inside else 'outside'}: {small} cells from the normals, "
+              f"mean κ error {mean:+.2e}, rms {rms:.2e}")
+        assert small > 0
+        assert abs(mean) <= SMALL_MEAN_BOUND
+        assert rms <= SMALL_RMS_BOUND
+
+
+def test_the_fill_is_kept_from_ten_cells_up():
+    """The smoothed normals are a last resort: on D = 10 and 20 cells every cut cell still has heights or a
+    neighbour's (the droplet tests' numbers stand)."""
+    for D in (10, 20):
+        assert kappa_errors(D, 3)[2] == 0

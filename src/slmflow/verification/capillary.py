@@ -64,9 +64,9 @@ def static_droplet(D_um: float = 40.0, dx_um: float = 4.0, t_end_us: float = 20.
     dx, R = dx_um * 1e-6, 0.5 * D_um * 1e-6
 
     def exact(f, h_, kappa):
-        missing = curvature(f, h_, kappa)
+        small = curvature(f, h_, kappa)
         kappa[~np.isnan(kappa)] = 2.0 / R
-        return missing
+        return small
     solver, mat = capillary_solver(material, dx, exact if exact_curvature else curvature)
     sigma = solver.props.sigma
     N = int(round(box_diameters * D_um / dx_um))
