@@ -161,6 +161,26 @@ def _normals_curvature(f, i, j, k, inv_dx, S):
     return div * inv_dx
 
 
+@njit(cache=True, inline="always")
+def _block_sources(kappa, cut, small, i, j, k):
+    """Over the cut cells within FILL_RADIUS of (i, j, k): how many there are, how many of them are sources
+    for the fill (a κ of their own, not from the normals), and the sum of those κ."""
+    n0, n1, n2 = kappa.shape
+    n_cut = 0
+    n = 0
+    s = 0.0
+    for a in range(max(i - FILL_RADIUS, 0), min(i + FILL_RADIUS + 1, n0)):
+        for b in range(max(j - FILL_RADIUS, 0), min(j + FILL_RADIUS + 1, n1)):
+            for c in range(max(k - FILL_RADIUS, 0), min(k + FILL_RADIUS + 1, n2)):
+                if cut[a, b, c]:
+                    n_cut += 1
+                    v = kappa[a, b, c]
+                    if not small[a, b, c] and not math.isnan(v):
+                        s += v
+                        n += 1
+    return n_cut, n, s
+
+
 @njit(cache=True, parallel=True)
 def _curvature_kernel(f, dx, kappa):
     """κ [1/m] in every cut cell of f (grid spacing dx), NaN elsewhere. Returns the number of cut cells
@@ -202,15 +222,7 @@ def _curvature_kernel(f, dx, kappa):
             for k in range(n2):
                 if not cut[i, j, k] or not math.isnan(kappa[i, j, k]):
                     continue
-                n_cut = 0
-                n_hf = 0
-                for a in range(max(i - FILL_RADIUS, 0), min(i + FILL_RADIUS + 1, n0)):
-                    for b in range(max(j - FILL_RADIUS, 0), min(j + FILL_RADIUS + 1, n1)):
-                        for c in range(max(k - FILL_RADIUS, 0), min(k + FILL_RADIUS + 1, n2)):
-                            if cut[a, b, c]:
-                                n_cut += 1
-                                if not math.isnan(kappa[a, b, c]):
-                                    n_hf += 1
+                n_cut, n_hf, _ = _block_sources(kappa, cut, small, i, j, k)
                 if n_hf < FILL_MIN_SHARE * n_cut:
                     small[i, j, k] = True
     for j in prange(n1):
@@ -228,15 +240,7 @@ def _curvature_kernel(f, dx, kappa):
                 for k in range(n2):
                     if not cut[i, j, k] or not math.isnan(kappa[i, j, k]):
                         continue
-                    s = 0.0
-                    n = 0
-                    for a in range(max(i - FILL_RADIUS, 0), min(i + FILL_RADIUS + 1, n0)):
-                        for b in range(max(j - FILL_RADIUS, 0), min(j + FILL_RADIUS + 1, n1)):
-                            for c in range(max(k - FILL_RADIUS, 0), min(k + FILL_RADIUS + 1, n2)):
-                                v = kappa[a, b, c]
-                                if cut[a, b, c] and not small[a, b, c] and not math.isnan(v):
-                                    s += v
-                                    n += 1
+                    _, n, s = _block_sources(kappa, cut, small, i, j, k)
                     if n:
                         fill[i, j, k] = s / n
         kappa[:] = fill
