@@ -1,7 +1,10 @@
 # The paper's single tracks (paper_single_track.yaml) on 10 um cells: the same bed, domain, beam, scan and
 # physics; only the cell size differs. A mean particle spans 3.6 cells and the thinnest 1.8, so this is a
-# screening run, not the paper's resolution: about 15 minutes a case on one core (the 4 um study takes
+# screening run, not the paper's resolution: about 35 minutes a case on one core (the 4 um study takes
 # ~15 h a case). Its tables are the coarse Fig. 7 table in the README.
+# 2500 us, not the paper's 900: the 80 um plate, adiabatic below as in the paper (its 3.1), is still molten
+# through under the whole track at 900 us, so no section could be measured; by 2500 us 68-100 % of each
+# section's window has solidified (README, 'Against the paper').
 # Evaporation as Eq. 11 prints it (physics.evaporation_law: as_printed): the printed exponent pins the
 # surface at T_LV. With the Clausius-Clapeyron exponent these tracks drill keyholes (README, 'Against the paper').
 name: paper_single_track_10um
@@ -22,7 +25,7 @@ base:
   scan: {tracks: 1, start_um: [100, 200], length_um: 520}
   physics: {evaporation: true, evaporation_law: as_printed, radiation: true, convection: true, flow: true, powder: true, particle_motion: true}
   flow: {lid: absorbing}
-  numerics: {t_end_us: 900, checkpoint_every_us: 50}
+  numerics: {t_end_us: 2500, checkpoint_every_us: 100}
   surface: {section_offsets_um: [-50.0, 0.0, 50.0]}   # the paper's sections C-C, D-D, E-E (y = 150, 200, 250 um)
 sweep:
   laser.power_W: [150, 200, 300]
