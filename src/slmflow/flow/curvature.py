@@ -244,15 +244,8 @@ def _curvature_kernel(f, dx, kappa):
                     if n:
                         fill[i, j, k] = s / n
         kappa[:] = fill
-    n_small = 0
-    for j in prange(n1):
-        for i in range(n0):
-            for k in range(n2):
-                if small[i, j, k]:
-                    n_small += 1
-                elif cut[i, j, k] and math.isnan(kappa[i, j, k]):      # not reached: such a cell is small
-                    kappa[i, j, k] = 0.0
-    return n_small
+    # every cut cell has κ now: one that is not small has heights within its block, found by the first pass
+    return int(small.sum())
 
 
 curvature = by_size(_curvature_kernel)
