@@ -24,7 +24,7 @@ SURFACE_COLUMNS = ["track", "offset_um", "y_um", "evaluation_length_um", "solidi
 #: One row per case: the swept parameters, then these.
 SUMMARY_COLUMNS = ["regime", "speed_m_per_s", "width_um", "depth_um", "length_um", "width_depth_ratio", "pool_steady", "height_change_um",
                    "ra_um", "ripple_spacing_um", "ripple_amplitude_um", "chevron_angle_deg", "continuity", "track_width_um",
-                   "step_height_um", "surface_steady", "pore_count", "porosity", "particles_melted", "particles_sticking",
+                   "step_height_um", "seam_continuity", "seam_depth_um", "surface_steady", "pore_count", "porosity", "particles_melted", "particles_sticking",
                    "domain_bound", "energy_balance_error", "cell_um", "wall_s"]
 
 

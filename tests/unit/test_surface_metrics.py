@@ -57,6 +57,36 @@ def test_step_height_between_two_tracks(small_scene_dict):
     m = surface_metrics(xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y}), sc)
     assert [round(r["d_m_um"], 6) for r in m["sections"]] == [4.0, 10.0]
     assert m["step_height_um"] == pytest.approx(6.0, rel=1e-9)
+    assert np.isnan(m["seam_continuity"]) and np.isnan(m["seam_depth_um"])   # a bare plate: no tracks to join
+
+
+def test_seam_between_two_powder_tracks(small_scene_dict):
+    """Two 10 µm powder tracks 60 µm apart joined by a 10 µm bridge over the first 60 % of the evaluation
+    window and by nothing after it: the seam is present over 0.6 of it and 4 µm below the tracks on average;
+    joined all along, 1 and 0."""
+    from slmflow.metrics import surface_metrics, track_lines
+    small_scene_dict["domain"].update(size_um=[300, 200, 120], cell_um=2, powder_layer_um=20)
+    small_scene_dict["physics"]["powder"] = True
+    small_scene_dict["laser"]["radius_um"] = 20
+    small_scene_dict["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=60)
+    sc = validate_scene(small_scene_dict)
+    nz, ny, nx = sc.domain.shape
+    dx = sc.cell_m
+    x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
+    tl = track_lines(sc)
+    z_top = (np.arange(nz) + 1) * dx
+
+    def measured(bridge_to):
+        height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
+        height[(y > 40e-6) & (y < 140e-6)] += 10e-6
+        height[np.ix_((y > 80e-6) & (y < 100e-6), x >= bridge_to)] -= 10e-6
+        alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
+        return surface_metrics(xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y}), sc)
+    m = measured(tl.lo + 0.6 * (tl.hi - tl.lo))
+    assert m["seam_continuity"] == pytest.approx(0.6, rel=0.01)
+    assert m["seam_depth_um"] == pytest.approx(4.0, rel=0.01)
+    m = measured(np.inf)
+    assert m["seam_continuity"] == 1.0 and m["seam_depth_um"] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_domain_bound_flags_a_pool_at_the_sides_or_metal_at_the_lid(small_scene_dict):

@@ -14,7 +14,9 @@ sub-cell accuracy, measured along sections at surface.section_offsets_um (or _DL
 line over the steady window (surface_sections): d_m, Ra, ripple spacing and amplitude, continuity, and
 for powder tracks the solidified width. The table's columns are those of the first track's centre section;
 every section is in ``sections``. For several tracks, ``step_height_um`` is the mean |difference| of the
-centre sections' d_m between neighbouring tracks.
+centre sections' d_m between neighbouring tracks, and the seams (the lines midway between neighbouring
+centre lines, seam_metrics) say whether the tracks joined: the paper's discontinuity between tracks
+(§3.3, Fig. 10).
 
 Process regime (regime.py): lack of fusion, conduction, keyhole or balling by stated criteria, or
 domain_bound.
@@ -256,6 +258,33 @@ def chevron_of(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray
     return surface.chevron_angle(along[cols], across, h[:, cols], float(tl.lines[0]), R)
 
 
+def seam_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray], tl, centre_d_m_um: list[float]) -> dict:
+    """Whether neighbouring powder tracks joined, along the seams midway between their centre lines over the
+    evaluation window: ``seam_continuity``, the least over the seams of the fraction of the seam where the
+    surface stands surface.track_threshold_um above the substrate top (surface.continuity: 1 = joined all
+    along, below it a discontinuity between the tracks, the paper's Fig. 10a–b), and ``seam_depth_um``, the
+    mean over the seams of the neighbours' centre d_m less the seam's mean height where solidified (a groove
+    between the tracks). NaN on a bare plate, for one track or a scan not along a grid axis."""
+    nan = {"seam_continuity": float("nan"), "seam_depth_um": float("nan")}
+    if tl is None or len(tl.lines) < 2 or not has_powder_track(scene):
+        return nan
+    h, solid = (tl.frame(f) for f in field)
+    along = ds[tl.axis].values
+    window = (along >= tl.lo) & (along <= tl.hi)
+    if not window.any():
+        return nan
+    thr = scene.surface.track_threshold_um * UM
+    cont, depth = [], []
+    for t, (a, b) in enumerate(zip(tl.lines, tl.lines[1:])):
+        j = int(np.clip(np.floor(0.5 * (a + b) / scene.cell_m), 0, h.shape[0] - 1))
+        cont.append(surface.continuity(h[j, window], 0.0, thr))
+        sel = window & solid[j]
+        if sel.any():
+            depth.append(0.5 * (centre_d_m_um[t] + centre_d_m_um[t + 1]) - float(np.mean(h[j, sel])) / UM)
+    return {"seam_continuity": float(min(cont)),
+            "seam_depth_um": float(np.mean(depth)) if depth and np.isfinite(depth).all() else float("nan")}
+
+
 def surface_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     """The measures of the centre section of the first track (the table's columns) and every section;
     field: surface_field(ds, scene) when the caller has it already."""
@@ -271,6 +300,7 @@ def surface_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.nd
     out["track_width_um"] = float("nan")
     tl = track_lines(scene)
     out["chevron_angle_deg"] = chevron_of(ds, scene, field, tl)
+    out.update(seam_metrics(ds, scene, field, tl, [c["d_m_um"] for c in centres]))
     if tl is not None and has_powder_track(scene):
         along = ds[tl.axis].values
         cols = (along >= tl.lo) & (along <= tl.hi)
