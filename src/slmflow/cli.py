@@ -135,9 +135,14 @@ def _cmd_table(a):
 
 def _cmd_plot(a):
     from . import plots
+    if a.kind == "surfaces":
+        plots.surfaces_side_by_side(a.input, a.out)
+        return
+    if len(a.input) != 1:
+        raise InputError(f"plot {a.kind}: give one input file, not {len(a.input)} (only 'surfaces' takes several)")
     {"sections": plots.melt_sections, "bed": plots.powder_bed, "study": plots.melt_pool_vs_power,
      "surface": plots.surface_map, "surface-study": plots.surface_vs_power,
-     "process-map": plots.process_map, "ladder": plots.ladder}[a.kind](a.input, a.out)
+     "process-map": plots.process_map, "ladder": plots.ladder}[a.kind](a.input[0], a.out)
 
 
 def _cmd_warmup(a):
@@ -287,11 +292,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_powder_table)
 
-    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, 'surface' of a surface.nc, 'study' from "
-                       "a melt-pool table, 'surface-study' from a surface table, 'process-map' from a summary table, "
-                       "'ladder' from a ladder table, 'bed' of a pack/layer checkpoint")
-    s.add_argument("kind", choices=["sections", "surface", "study", "surface-study", "process-map", "ladder", "bed"])
-    s.add_argument("input")
+    s = sub.add_parser("plot", help="figures: 'sections' of a melt checkpoint, 'surface' of a surface.nc, 'surfaces' "
+                       "of several surface.nc side by side (by hatch), 'study' from a melt-pool table, 'surface-study' "
+                       "from a surface table, 'process-map' from a summary table, 'ladder' from a ladder table, 'bed' of "
+                       "a pack/layer checkpoint")
+    s.add_argument("kind", choices=["sections", "surface", "surfaces", "study", "surface-study", "process-map", "ladder",
+                                    "bed"])
+    s.add_argument("input", nargs="+", help="the input file ('surfaces': one or more)")
     s.add_argument("--out", required=True)
     s.set_defaults(func=_cmd_plot)
 

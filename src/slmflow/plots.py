@@ -185,6 +185,47 @@ def surface_map(surface_nc: str | Path, out: str | Path) -> None:
     _save(fig, out)
 
 
+def surfaces_side_by_side(surface_ncs: list[str | Path], out: str | Path) -> None:
+    """Top views of several cases' solidified surfaces h(x, y) on one colour scale, ordered by hatch: the
+    paper's Fig. 10 (multi-track tracks at 1.25 / 1.0 / 0.75 D_L). Track centre lines dashed, the seams
+    between neighbouring tracks (metrics.seam_metrics) dotted; grey: still above the solidus."""
+    from .metrics import scene_of, track_lines
+    if len(surface_ncs) < 1:
+        raise InputError("plot surfaces: give at least one surface.nc")
+    cases = []
+    for f in surface_ncs:
+        ds = read_checkpoint(f, "surface", require=("surface_height",))
+        cases.append((scene_of(ds), ds))
+    cases.sort(key=lambda c: -c[0].scan.hatch(c[0].laser.radius_um))
+    hs = [ds["surface_height"].values * 1e6 for _, ds in cases]
+    finite = np.concatenate([h[np.isfinite(h)] for h in hs]) if hs else np.array([])
+    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    fig, axs = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 4.6), constrained_layout=True, squeeze=False)
+    for ax, (scene, ds), h in zip(axs[0], cases, hs):
+        x, y = ds["x"].values * 1e6, ds["y"].values * 1e6
+        solid = ds["solidified"].values.astype(bool)
+        im = ax.pcolormesh(x, y, h, shading="nearest", cmap="viridis", vmin=vmin, vmax=vmax)
+        if (~solid).any():
+            ax.pcolormesh(x, y, np.where(solid, np.nan, 1.0), shading="nearest", cmap="Greys", vmin=0, vmax=2, alpha=0.6)
+        tl = track_lines(scene)
+        lines = [v * 1e6 for v in (tl.lines if tl is not None else [])]
+        draw = (ax.axhline if tl is not None and tl.axis == "x" else ax.axvline)
+        for v in lines:
+            draw(v, color="w", lw=0.8, ls="--")
+        for a, b in zip(lines, lines[1:]):
+            draw(0.5 * (a + b), color="w", lw=0.8, ls=":")
+        hatch = scene.scan.hatch(scene.laser.radius_um)
+        ax.set_title(f"hatch {hatch:g} µm = {hatch / (2 * scene.laser.radius_um):.2f} D_L, {scene.scan.tracks} tracks\n"
+                     f"{case_label(scene)}\nt = {float(ds.attrs['simulated_time_s']) * 1e6:.0f} µs", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [µm]")
+        ax.set_ylabel("y [µm]")
+    fig.colorbar(im, ax=axs[0].tolist(), label="surface height above the substrate top [µm]", shrink=0.8)
+    fig.suptitle("solidified surface per hatch; dashed: track centre lines, dotted: seams between tracks, "
+                 "grey: still above the solidus", fontsize=9)
+    _save(fig, out)
+
+
 def surface_vs_power(surface_csv: str | Path, out: str | Path) -> None:
     """d_m and Ra against laser power, one line per distribution (and physics), one column per section offset
     of the first track (the paper's Fig. 7 layout)."""

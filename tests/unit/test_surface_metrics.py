@@ -103,3 +103,41 @@ def test_domain_bound_flags_a_pool_at_the_sides_or_metal_at_the_lid(small_scene_
     assert domain_bound(ds, sc, 0.5 * Ly, Lx - 0.5 * sc.domain.cell_um)
     alpha[-1, 3, 4] = 0.7                                   # a splash on the lid
     assert domain_bound(ds, sc, 0.5 * Ly, 0.5 * Lx)
+
+
+def test_surfaces_side_by_side_figure(small_scene_dict, tmp_path):
+    """`slmflow plot surfaces` draws the surface.nc of two two-track cases (hatch 60 and 40 µm) in one figure;
+    another plot kind given two inputs exits 2 with one line and writes nothing."""
+    import copy
+    import json
+
+    from slmflow.io.checkpoint import write_checkpoint
+    from slmflow.metrics import surface_dataset, surface_field
+    from ..conftest import run_cli
+    files = []
+    for hatch in (60, 40):
+        d = copy.deepcopy(small_scene_dict)
+        d["domain"].update(size_um=[300, 200, 120], cell_um=4, powder_layer_um=20)
+        d["physics"]["powder"] = True
+        d["laser"]["radius_um"] = 20
+        d["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=hatch)
+        sc = validate_scene(d)
+        nz, ny, nx = sc.domain.shape
+        dx = sc.cell_m
+        x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
+        height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
+        height[(y > 40e-6) & (y < 80e-6 + hatch * 1e-6)] += 8e-6
+        z_top = (np.arange(nz) + 1) * dx
+        alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
+        ds = xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y},
+                        attrs={"config_json": json.dumps(d), "simulated_time_s": 3e-4, "steps": 10})
+        files.append(tmp_path / f"surface{hatch}.nc")
+        write_checkpoint(surface_dataset(ds, surface_field(ds, sc)), files[-1])
+    fig = tmp_path / "surfaces.png"
+    r = run_cli("plot", "surfaces", *files, "--out", fig)
+    assert r.returncode == 0, r.stderr
+    assert fig.stat().st_size > 1000
+    other = tmp_path / "surface.png"
+    r = run_cli("plot", "surface", *files, "--out", other)
+    assert r.returncode == 2 and "give one input file" in r.stderr and "Traceback" not in r.stderr
+    assert not other.exists()

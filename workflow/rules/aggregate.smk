@@ -87,6 +87,21 @@ rule surface_study_figure:
         "slmflow plot surface-study {input} --out {output} > {log} 2>&1"
 
 
+rule surfaces_figure:
+    input:
+        expand(f"{RESULTS}/{{case}}/layer00/surface.nc", case=MULTI_TRACK_CASES),
+    output:
+        report(f"{RESULTS}/figures/surfaces.png", caption="../report/surfaces.rst", category="Study"),
+    log:
+        f"{RESULTS}/logs/surfaces_figure.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/surfaces_figure.tsv"
+    conda:
+        "../envs/slmflow.yaml"
+    shell:
+        "slmflow plot surfaces {input} --out {output} > {log} 2>&1"
+
+
 rule process_map_figure:
     input:
         f"{RESULTS}/tables/summary.csv",

@@ -39,6 +39,11 @@ if STUDY.ladder_key is not None:
 if {"laser.power_W", "laser.speed_m_per_s"} <= set(STUDY.axes):
     STUDY_OUTPUTS.append(f"{RESULTS}/figures/process_map.png")
 
+# the cases' surfaces side by side (the paper's Fig. 10), when several cases scan several tracks
+MULTI_TRACK_CASES = [c.id for c in STUDY.cases if c.scene.scan.tracks > 1]
+if len(MULTI_TRACK_CASES) > 1:
+    STUDY_OUTPUTS.append(f"{RESULTS}/figures/surfaces.png")
+
 # powder stages, when the study has a `powder:` section
 BED_NAMES = (
     ["pack"] + [f"layer{n:02d}" for n in range(1, STUDY.powder_layers + 1)] if STUDY.powder is not None else []
