@@ -39,22 +39,34 @@ def test_sections_of_a_synthetic_checkpoint(small_scene_dict):
     assert m["height_change_um"] == m["sections"][1]["d_m_um"]
 
 
-def test_step_height_between_two_tracks(small_scene_dict):
-    """Two tracks 60 µm apart whose surfaces stand 4 and 10 µm above the plate: a 6 µm step."""
-    from slmflow.metrics import surface_metrics
-    small_scene_dict["domain"].update(size_um=[300, 200, 120], cell_um=2)
-    small_scene_dict["laser"]["radius_um"] = 20
-    small_scene_dict["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=60)
-    sc = validate_scene(small_scene_dict)
+def _two_tracks(d, hatch_um=60, cell_um=2, powder=False):
+    """A two-track scene (beam radius 20 µm, centre lines at y = 60 and 60 + hatch µm) over a 300 × 200 µm plate,
+    and a maker of a synthetic checkpoint whose surface stands `height` [m, (y, x)] as VOF fractions; also
+    (x, y) of the cell centres."""
+    d["domain"].update(size_um=[300, 200, 120], cell_um=cell_um, **({"powder_layer_um": 20} if powder else {}))
+    d["physics"]["powder"] = powder
+    d["laser"]["radius_um"] = 20
+    d["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=hatch_um)
+    sc = validate_scene(d)
     nz, ny, nx = sc.domain.shape
     dx = sc.cell_m
     x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
-    height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
+    z_top = (np.arange(nz) + 1) * dx
+
+    def checkpoint(height, **attrs):
+        alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
+        return xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y}, attrs=attrs)
+    return sc, x, y, checkpoint
+
+
+def test_step_height_between_two_tracks(small_scene_dict):
+    """Two tracks 60 µm apart whose surfaces stand 4 and 10 µm above the plate: a 6 µm step."""
+    from slmflow.metrics import surface_metrics
+    sc, x, y, checkpoint = _two_tracks(small_scene_dict)
+    height = np.full((y.size, x.size), sc.domain.substrate_um * 1e-6)
     height[(y > 40e-6) & (y < 80e-6)] += 4e-6
     height[(y > 100e-6) & (y < 140e-6)] += 10e-6
-    z_top = (np.arange(nz) + 1) * dx
-    alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
-    m = surface_metrics(xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y}), sc)
+    m = surface_metrics(checkpoint(height), sc)
     assert [round(r["d_m_um"], 6) for r in m["sections"]] == [4.0, 10.0]
     assert m["step_height_um"] == pytest.approx(6.0, rel=1e-9)
     assert np.isnan(m["seam_continuity"]) and np.isnan(m["seam_depth_um"])   # a bare plate: no tracks to join
@@ -65,23 +77,14 @@ def test_seam_between_two_powder_tracks(small_scene_dict):
     window and by nothing after it: the seam is present over 0.6 of it and 4 µm below the tracks on average;
     joined all along, 1 and 0."""
     from slmflow.metrics import surface_metrics, track_lines
-    small_scene_dict["domain"].update(size_um=[300, 200, 120], cell_um=2, powder_layer_um=20)
-    small_scene_dict["physics"]["powder"] = True
-    small_scene_dict["laser"]["radius_um"] = 20
-    small_scene_dict["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=60)
-    sc = validate_scene(small_scene_dict)
-    nz, ny, nx = sc.domain.shape
-    dx = sc.cell_m
-    x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
+    sc, x, y, checkpoint = _two_tracks(small_scene_dict, powder=True)
     tl = track_lines(sc)
-    z_top = (np.arange(nz) + 1) * dx
 
     def measured(bridge_to):
-        height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
+        height = np.full((y.size, x.size), sc.domain.substrate_um * 1e-6)
         height[(y > 40e-6) & (y < 140e-6)] += 10e-6
         height[np.ix_((y > 80e-6) & (y < 100e-6), x >= bridge_to)] -= 10e-6
-        alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
-        return surface_metrics(xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y}), sc)
+        return surface_metrics(checkpoint(height), sc)
     m = measured(tl.lo + 0.6 * (tl.hi - tl.lo))
     assert m["seam_continuity"] == pytest.approx(0.6, rel=0.01)
     assert m["seam_depth_um"] == pytest.approx(4.0, rel=0.01)
@@ -117,20 +120,10 @@ def test_surfaces_side_by_side_figure(small_scene_dict, tmp_path):
     files = []
     for hatch in (60, 40):
         d = copy.deepcopy(small_scene_dict)
-        d["domain"].update(size_um=[300, 200, 120], cell_um=4, powder_layer_um=20)
-        d["physics"]["powder"] = True
-        d["laser"]["radius_um"] = 20
-        d["scan"].update(start_um=[40, 60], length_um=220, tracks=2, hatch_um=hatch)
-        sc = validate_scene(d)
-        nz, ny, nx = sc.domain.shape
-        dx = sc.cell_m
-        x, y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx
-        height = np.full((ny, nx), sc.domain.substrate_um * 1e-6)
+        sc, x, y, checkpoint = _two_tracks(d, hatch_um=hatch, cell_um=4, powder=True)
+        height = np.full((y.size, x.size), sc.domain.substrate_um * 1e-6)
         height[(y > 40e-6) & (y < 80e-6 + hatch * 1e-6)] += 8e-6
-        z_top = (np.arange(nz) + 1) * dx
-        alpha = np.clip((height[None] - (z_top[:, None, None] - dx)) / dx, 0, 1)
-        ds = xr.Dataset({"alpha1": (("z", "y", "x"), alpha)}, coords={"x": x, "y": y},
-                        attrs={"config_json": json.dumps(d), "simulated_time_s": 3e-4, "steps": 10})
+        ds = checkpoint(height, config_json=json.dumps(d), simulated_time_s=3e-4, steps=10)
         files.append(tmp_path / f"surface{hatch}.nc")
         write_checkpoint(surface_dataset(ds, surface_field(ds, sc)), files[-1])
     fig = tmp_path / "surfaces.png"
