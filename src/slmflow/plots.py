@@ -198,7 +198,7 @@ def surfaces_side_by_side(surface_ncs: list[str | Path], out: str | Path) -> Non
         cases.append((scene_of(ds), ds))
     cases.sort(key=lambda c: -c[0].scan.hatch(c[0].laser.radius_um))
     hs = [ds["surface_height"].values * 1e6 for _, ds in cases]
-    finite = np.concatenate([h[np.isfinite(h)] for h in hs]) if hs else np.array([])
+    finite = np.concatenate([h[np.isfinite(h)] for h in hs])
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
     fig, axs = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 4.6), constrained_layout=True, squeeze=False)
     for ax, (scene, ds), h in zip(axs[0], cases, hs):
