@@ -4,7 +4,8 @@
 # the centre line. Shorter than the paper's tracks (300 um in a 500 um long domain) so that a case takes
 # about 35 min on one core: a screening run. The laser is off from 1000 us; the 80 um plate, adiabatic below,
 # stays molten through until ~2000 us, so the run goes on to 3000 us for the surface to solidify (the strip
-# between the tracks is still mushy then: its sections read NaN).
+# between the tracks is still mushy then: its sections read NaN). Two more cases absorb half the power
+# (a first-track pool about D_L wide, 20 min a case to 2500 us): the tracks join there too (README).
 # Evaporation as Eq. 11 prints it (physics.evaporation_law: as_printed): the printed exponent pins the
 # surface at T_LV. With the Clausius-Clapeyron exponent these tracks drill keyholes (README, 'Against the paper').
 name: paper_multi_track_10um
@@ -23,6 +24,10 @@ base:
   surface: {section_offsets_DL: [-0.357, 0.0, 0.357]}    # the paper's +-50 um sections about each track
 extra_cases:
   - {scan.hatch_DL: 0.75, domain.size_um: [500, 510, 220], scan.start_um: [100, 202.5]}
+  # half the power absorbed: a first-track pool about D_L wide, as the paper's hatch contrast needs
+  - {laser.absorptivity: 0.5, numerics.t_end_us: 2500}
+  - {laser.absorptivity: 0.5, numerics.t_end_us: 2500, scan.hatch_DL: 0.75, domain.size_um: [500, 510, 220],
+     scan.start_um: [100, 202.5]}
 powder:
   domain: {size_um: [1000, 680, 1000], substrate_um: 80}
   pack: {layer_um: 100, seed: 1}

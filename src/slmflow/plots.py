@@ -29,12 +29,14 @@ def _save(fig, out: str | Path) -> None:
 
 
 def case_label(scene) -> str:
-    """The parameters that make a case, for a figure's title: power, distribution, physics, cell size."""
+    """The parameters that make a case, for a figure's title: power (and the absorptivity where it is not the
+    paper's 1), distribution, physics, cell size, speed."""
     ph = scene.physics
     physics = "flow" + (" + recoil" if ph.recoil else "") if ph.flow else "conduction only"
     if ph.powder:
         physics = "powder bed, " + physics
-    return (f"{scene.laser.power_W:g} W {scene.laser.distribution}, {physics}, Δx = {scene.domain.cell_um:g} µm, "
+    absorbed = f" (absorptivity {scene.laser.absorptivity:g})" if scene.laser.absorptivity != 1.0 else ""
+    return (f"{scene.laser.power_W:g} W{absorbed} {scene.laser.distribution}, {physics}, Δx = {scene.domain.cell_um:g} µm, "
             f"{scene.laser.speed_m_per_s:g} m/s")
 
 
@@ -186,8 +188,8 @@ def surface_map(surface_nc: str | Path, out: str | Path) -> None:
 
 
 def surfaces_side_by_side(surface_ncs: list[str | Path], out: str | Path) -> None:
-    """Top views of several cases' solidified surfaces h(x, y) on one colour scale, ordered by hatch: the
-    paper's Fig. 10 (multi-track tracks at 1.25 / 1.0 / 0.75 D_L). Track centre lines dashed, the seams
+    """Top views of several cases' solidified surfaces h(x, y) on one colour scale, by absorptivity and then
+    by hatch, widest first: the paper's Fig. 10 (tracks at 1.25 / 1.0 / 0.75 D_L). Track centre lines dashed, the seams
     between neighbouring tracks (metrics.seam_metrics) dotted; grey: still above the solidus."""
     from .metrics import scene_of, track_lines
     if len(surface_ncs) < 1:
@@ -196,11 +198,11 @@ def surfaces_side_by_side(surface_ncs: list[str | Path], out: str | Path) -> Non
     for f in surface_ncs:
         ds = read_checkpoint(f, "surface", require=("surface_height",))
         cases.append((scene_of(ds), ds))
-    cases.sort(key=lambda c: -c[0].scan.hatch(c[0].laser.radius_um))
+    cases.sort(key=lambda c: (-c[0].laser.absorptivity, -c[0].scan.hatch(c[0].laser.radius_um)))
     hs = [ds["surface_height"].values * 1e6 for _, ds in cases]
     finite = np.concatenate([h[np.isfinite(h)] for h in hs])
     vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    fig, axs = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 4.6), constrained_layout=True, squeeze=False)
+    fig, axs = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.8), constrained_layout=True, squeeze=False)
     for ax, (scene, ds), h in zip(axs[0], cases, hs):
         x, y = ds["x"].values * 1e6, ds["y"].values * 1e6
         solid = ds["solidified"].values.astype(bool)
