@@ -171,6 +171,11 @@ class TrackLines:
         """A (y, x) field as (across, along) the tracks."""
         return h if self.axis == "x" else h.T
 
+    def window(self, ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+        """The cell centres along the tracks [m] and which of them lie in the evaluation window."""
+        along = ds[self.axis].values
+        return along, (along >= self.lo) & (along <= self.hi)
+
 
 #: How far from a grid axis a scan direction may be and still count as along it [rad].
 AXIS_TOLERANCE_RAD = 1e-9
@@ -215,9 +220,8 @@ def surface_sections(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.n
         return [{"track": t, "offset_um": o / UM, **{k: float("nan") for k in nan_keys}, "steady": False}
                 for t in range(scene.scan.tracks) for o in section_offsets_m(scene)]
     h, solid = (tl.frame(f) for f in field)
-    along = ds[tl.axis].values
+    along, window = tl.window(ds)
     across = ds["y" if tl.axis == "x" else "x"].values
-    window = (along >= tl.lo) & (along <= tl.hi)
     powder = has_powder_track(scene)
     thr = st.track_threshold_um * UM
     rows = []
@@ -248,9 +252,8 @@ def chevron_of(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarray
     if tl is None:
         return float("nan")
     h, solid = (tl.frame(f) for f in field)
-    along = ds[tl.axis].values
+    along, cols = tl.window(ds)
     across = ds["y" if tl.axis == "x" else "x"].values
-    cols = (along >= tl.lo) & (along <= tl.hi)
     R = scene.laser.radius_um * UM
     rows = np.abs(across - tl.lines[0]) <= R
     if cols.sum() < 8 or not solid[np.ix_(rows, cols)].all():
@@ -269,8 +272,7 @@ def seam_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.ndarr
     if tl is None or len(tl.lines) < 2 or not has_powder_track(scene):
         return nan
     h, solid = (tl.frame(f) for f in field)
-    along = ds[tl.axis].values
-    window = (along >= tl.lo) & (along <= tl.hi)
+    _, window = tl.window(ds)
     if not window.any():
         return nan
     thr = scene.surface.track_threshold_um * UM
@@ -302,8 +304,7 @@ def surface_metrics(ds: xr.Dataset, scene: Scene, field: tuple[np.ndarray, np.nd
     out["chevron_angle_deg"] = chevron_of(ds, scene, field, tl)
     out.update(seam_metrics(ds, scene, field, tl, [c["d_m_um"] for c in centres]))
     if tl is not None and has_powder_track(scene):
-        along = ds[tl.axis].values
-        cols = (along >= tl.lo) & (along <= tl.hi)
+        _, cols = tl.window(ds)
         if cols.any():
             across = ds["y" if tl.axis == "x" else "x"].values
             out["track_width_um"] = surface.track_width(across, np.nanmean(tl.frame(field[0])[:, cols], axis=1), 0.0,
